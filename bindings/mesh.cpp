@@ -1,0 +1,5 @@
+#include "bindings.hpp"
+
+namespace grasp_tool::bindings {
+void bind_mesh(pybind11::module_& /*m*/) {}
+}  // namespace grasp_tool::bindings

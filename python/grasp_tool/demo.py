@@ -1,0 +1,1 @@
+"""Quick-start demo: a hull of a built-in example (until the grasp search exists)."""
