@@ -5,5 +5,19 @@ pure-Python parts (command line, results, visuals).
 """
 from ._core import __version__
 from .hull import convex_hull
+from .quality import grasp_quality, evaluate_grasps, grasp_matrix, ellipsoids
+from .objects import load_object, builtin_objects, MeshError
+from .search import optimize
 
-__all__ = ["__version__", "convex_hull"]
+__all__ = [
+    "__version__",
+    "convex_hull",
+    "grasp_quality",
+    "evaluate_grasps",
+    "grasp_matrix",
+    "ellipsoids",
+    "load_object",
+    "builtin_objects",
+    "MeshError",
+    "optimize",
+]

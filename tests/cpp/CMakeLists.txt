@@ -9,4 +9,18 @@ function(grasp_tool_add_test name)
   add_test(NAME ${name} COMMAND ${name})
 endfunction()
 
+# Hull (issue 2). The CGAL comparison lives in its own translation unit: CGAL compiles slowly.
 grasp_tool_add_test(test_hull test_hull.cpp)
+
+# Grasp analysis (issue 3)
+grasp_tool_add_test(test_wrench_space test_wrench_space.cpp)
+grasp_tool_add_test(test_quality test_quality.cpp)
+grasp_tool_add_test(test_jacobians test_jacobians.cpp)
+
+# Objects (issue 4)
+grasp_tool_add_test(test_mesh test_mesh.cpp)
+grasp_tool_add_test(test_sampling test_sampling.cpp)
+grasp_tool_add_test(test_builtin_objects test_builtin_objects.cpp)
+
+# Search (issue 5)
+grasp_tool_add_test(test_search test_search.cpp)

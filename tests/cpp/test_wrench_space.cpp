@@ -1,0 +1,3 @@
+#include <gtest/gtest.h>
+// placeholder: tests land with the issue that builds wrench_space
+TEST(Placeholder, wrench_space) { SUCCEED(); }
