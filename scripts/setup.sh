@@ -14,6 +14,8 @@ log() { printf '[setup] %s\n' "$*" >&2; }
 # 1. Debian packages. Libraries the C++ core links against, and for the tests and
 #    benchmarks the references (CGAL with GMP/MPFR, libqhull_r) and GoogleTest.
 apt_packages=(g++ make libeigen3-dev libassimp-dev)
+# Headless rendering of the target-grasp PNGs: VTK's EGL window with Mesa (no display needed).
+apt_packages+=(libegl1 libegl-mesa0 libgl1-mesa-dri)
 if ((with_tests)); then
   apt_packages+=(libcgal-dev libgmp-dev libmpfr-dev libqhull-dev libgtest-dev)
 fi
