@@ -26,6 +26,9 @@ add_library(grasp_tool STATIC
   cpp/src/quality.cpp
   cpp/src/jacobians.cpp
   cpp/src/mesh.cpp
+  cpp/src/mesh_io.cpp
+  cpp/src/mesh_validate.cpp
+  cpp/src/mass_properties.cpp
   cpp/src/sampling.cpp
   cpp/src/builtin_objects.cpp
   cpp/src/search.cpp

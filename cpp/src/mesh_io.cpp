@@ -1,0 +1,193 @@
+// Reading mesh files through assimp: every mesh of the scene with its node transform, welded
+// and validated afterwards (mesh_validate.cpp). Works with assimp 5.2 (Debian 12) and 5.4
+// (Debian 13): only API present in both is used.
+#include "grasp_tool/mesh.hpp"
+
+#include <assimp/Importer.hpp>
+#include <assimp/config.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include <Eigen/Core>
+#include <Eigen/LU>
+
+#include <cctype>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <fstream>
+#include <system_error>
+
+namespace grasp_tool {
+namespace {
+
+namespace fs = std::filesystem;
+
+[[noreturn]] void fail(const std::string& path, const std::string& what) {
+  throw MeshError(path + ": " + what);
+}
+
+Eigen::Matrix4d to_eigen(const aiMatrix4x4& m) {
+  Eigen::Matrix4d r;
+  r << m.a1, m.a2, m.a3, m.a4, m.b1, m.b2, m.b3, m.b4, m.c1, m.c2, m.c3, m.c4, m.d1, m.d2,
+      m.d3, m.d4;
+  return r;
+}
+
+// Counts what the scene holds below `node` so the arrays are allocated once.
+void count(const aiScene& scene, const aiNode& node, long& nv, long& nf) {
+  for (unsigned i = 0; i < node.mNumMeshes; ++i) {
+    if (node.mMeshes[i] >= scene.mNumMeshes) continue;
+    const aiMesh& mesh = *scene.mMeshes[node.mMeshes[i]];
+    nv += mesh.mNumVertices;
+    nf += mesh.mNumFaces;
+  }
+  for (unsigned c = 0; c < node.mNumChildren; ++c)
+    if (node.mChildren[c]) count(scene, *node.mChildren[c], nv, nf);
+}
+
+// Appends the triangles of every mesh below `node`, transformed by the accumulated node
+// transform. Points and lines are skipped; indices are checked (a malformed file must not
+// make us read out of bounds).
+void collect(const aiScene& scene, const aiNode& node, const Eigen::Matrix4d& parent,
+             const std::string& path, Mesh& out, long& nv, long& nf, int depth) {
+  if (depth > 1000) fail(path, "scene graph deeper than 1000 nodes (a cycle?)");
+  const Eigen::Matrix4d T = parent * to_eigen(node.mTransformation);
+  const Eigen::Matrix3d A = T.topLeftCorner<3, 3>();
+  const Eigen::Vector3d b = T.topRightCorner<3, 1>();
+  const bool mirrored = A.determinant() < 0;  // a reflection flips the winding
+  for (unsigned i = 0; i < node.mNumMeshes; ++i) {
+    if (node.mMeshes[i] >= scene.mNumMeshes) fail(path, "a node refers to a missing mesh");
+    const aiMesh& mesh = *scene.mMeshes[node.mMeshes[i]];
+    const long base = nv;
+    for (unsigned v = 0; v < mesh.mNumVertices; ++v) {
+      const aiVector3D& p = mesh.mVertices[v];
+      out.V.col(nv++) = A * Eigen::Vector3d(p.x, p.y, p.z) + b;
+    }
+    for (unsigned f = 0; f < mesh.mNumFaces; ++f) {
+      const aiFace& face = mesh.mFaces[f];
+      if (face.mNumIndices != 3) continue;
+      int idx[3];
+      for (int k = 0; k < 3; ++k) {
+        if (face.mIndices[k] >= mesh.mNumVertices) fail(path, "a face index is out of range");
+        idx[k] = static_cast<int>(base + face.mIndices[k]);
+      }
+      if (mirrored) std::swap(idx[1], idx[2]);
+      out.F.col(nf++) << idx[0], idx[1], idx[2];
+    }
+  }
+  for (unsigned c = 0; c < node.mNumChildren; ++c)
+    if (node.mChildren[c]) collect(scene, *node.mChildren[c], T, path, out, nv, nf, depth + 1);
+}
+
+// A binary STL is an 80-byte header, a triangle count n and 50 bytes per triangle. assimp
+// says only "failed to determine STL storage representation" for a short one.
+void check_binary_stl_size(const std::string& path, std::uintmax_t size) {
+  std::ifstream in(path, std::ios::binary);
+  char head[84] = {};
+  in.read(head, sizeof head);
+  if (std::string(head, std::min<std::streamsize>(in.gcount(), 5)) == "solid") return;  // ASCII
+  if (size < 84) fail(path, "truncated binary STL: " + std::to_string(size) +
+                                " bytes, shorter than the 84-byte header");
+  std::uint32_t n = 0;
+  std::memcpy(&n, head + 80, 4);  // little-endian, as the format says (and x86/ARM are)
+  const std::uintmax_t need = 84 + 50 * static_cast<std::uintmax_t>(n);
+  if (size < need)
+    fail(path, "truncated binary STL: the header declares " + std::to_string(n) +
+                   " triangles (" + std::to_string(need) + " bytes) but the file has " +
+                   std::to_string(size) + " bytes");
+}
+
+}  // namespace
+
+LoadedMesh load_mesh(const std::string& path, const LoadOptions& options) {
+  LoadedMesh result;
+  if (options.scale != 0.0 && !options.units.empty())
+    throw std::invalid_argument("load_mesh: give scale or units, not both (got scale " +
+                                std::to_string(options.scale) + " and units '" +
+                                options.units + "')");
+  if (!options.units.empty()) {
+    result.scale = unit_scale(options.units);
+    result.units = options.units;
+  } else if (options.scale != 0.0) {
+    if (!(options.scale > 0.0) || !std::isfinite(options.scale))
+      throw std::invalid_argument("load_mesh: scale must be finite and > 0, got " +
+                                  std::to_string(options.scale));
+    result.scale = options.scale;
+    result.units = "";
+  }
+
+  // File checks first: assimp's own messages for these are vague.
+  std::error_code ec;
+  const fs::path p(path);
+  if (path.empty()) fail("<empty path>", "no file name given");
+  const fs::file_status st = fs::status(p, ec);
+  if (ec || !fs::exists(st)) fail(path, "no such file");
+  if (fs::is_directory(st)) fail(path, "is a directory, not a mesh file");
+  if (!fs::is_regular_file(st)) fail(path, "is not a regular file");
+  const auto size = fs::file_size(p, ec);
+  if (ec) fail(path, "cannot read the file size (" + ec.message() + ")");
+  if (size == 0) fail(path, "the file is empty");
+  {
+    std::ifstream probe(path, std::ios::binary);
+    if (!probe) fail(path, "cannot be opened for reading (permissions?)");
+  }
+
+  std::string ext = p.extension().string();
+  for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  if (ext == ".stl") check_binary_stl_size(path, size);
+
+  Assimp::Importer importer;
+  if (ext.empty()) fail(path, "has no file extension, so its format is unknown");
+  if (!importer.IsExtensionSupported(ext))
+    fail(path, "unknown mesh format '" + ext +
+                   "' (assimp reads e.g. .obj .stl .ply .off .glb .gltf .dae .3mf .fbx)");
+  // Keep the axes of the file (DESIGN.md: "axes as in the mesh file").
+  importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
+  // Only positions are needed: dropping the rest keeps assimp from doing work on them.
+  importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS,
+                              aiComponent_NORMALS | aiComponent_TANGENTS_AND_BITANGENTS |
+                                  aiComponent_COLORS | aiComponent_TEXCOORDS |
+                                  aiComponent_BONEWEIGHTS | aiComponent_ANIMATIONS |
+                                  aiComponent_TEXTURES | aiComponent_LIGHTS |
+                                  aiComponent_CAMERAS | aiComponent_MATERIALS);
+  // Welding by position is ours (validate_mesh), across meshes too; assimp only triangulates.
+  const aiScene* scene =
+      importer.ReadFile(path, aiProcess_Triangulate | aiProcess_RemoveComponent);
+  if (!scene) {
+    std::string why = importer.GetErrorString();
+    if (why.empty()) why = "unknown reason";
+    fail(path, "cannot be read as '" + ext + "' (assimp: " + why + ")");
+  }
+  if (!scene->mRootNode) fail(path, "the file holds no scene");
+
+  long nv = 0, nf = 0;
+  count(*scene, *scene->mRootNode, nv, nf);
+  if (nv > std::numeric_limits<int>::max() / 2 || nf > std::numeric_limits<int>::max() / 2)
+    fail(path, "too many vertices or faces for 32-bit indices");
+  result.mesh.V.resize(3, nv);
+  result.mesh.F.resize(3, nf);
+  long v = 0, f = 0;
+  collect(*scene, *scene->mRootNode, Eigen::Matrix4d::Identity(), path, result.mesh, v, f, 0);
+  result.mesh.V.conservativeResize(3, v);
+  result.mesh.F.conservativeResize(3, f);
+  if (f == 0)
+    fail(path, "holds no triangles (" + std::to_string(scene->mNumMeshes) +
+                   " meshes, none with faces of three or more vertices)");
+  importer.FreeScene();
+
+  if (!result.mesh.V.allFinite()) {
+    long bad = 0;
+    for (; bad < result.mesh.V.cols(); ++bad)
+      if (!result.mesh.V.col(bad).allFinite()) break;
+    fail(path, "vertex " + std::to_string(bad) + " has a non-finite coordinate (NaN or Inf)");
+  }
+  result.mesh.V *= result.scale;
+  result.report = validate_mesh(result.mesh, path);
+  check_size(result.mesh, result.scale, result.report.warnings);
+  return result;
+}
+
+}  // namespace grasp_tool
