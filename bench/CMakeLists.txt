@@ -5,7 +5,7 @@ find_package(CGAL REQUIRED)
 # Hull (issue 2). CGAL lives alone in reference_cgal.cpp: it compiles slowly, and its flags
 # (-frounding-math) stay out of the other files. qhull's C headers stay in reference_qhull.cpp.
 add_library(bench_reference_cgal OBJECT reference_cgal.cpp)
-target_link_libraries(bench_reference_cgal PRIVATE CGAL::CGAL Eigen3::Eigen)
+target_link_libraries(bench_reference_cgal PRIVATE CGAL::CGAL grasp_tool)
 add_executable(bench_hull bench_hull.cpp reference_qhull.cpp)
 target_link_libraries(bench_hull PRIVATE grasp_tool Qhull::qhull_r bench_reference_cgal)
 string(TOUPPER "${CMAKE_BUILD_TYPE}" _bench_build_type)

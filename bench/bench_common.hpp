@@ -1,9 +1,11 @@
 #pragma once
 /// @file bench_common.hpp
 /// Helpers shared by the benchmarks in bench/: a binary STL reader, area-weighted surface
-/// samples with inward normals, grasp wrench space (GWS) point sets built with the
-/// conventions of DESIGN.md section 2, random 3-D point clouds, and small statistics and
-/// machine-description helpers. Header-only on purpose: each benchmark is one executable.
+/// samples with inward normals, grasp wrench space (GWS) point sets of synthetic and of random
+/// grasps (primitive wrenches by the library, DESIGN.md section 2), random 3-D clouds, medians,
+/// a machine description and the writer of marker blocks in docs/benchmarks.md.
+
+#include <grasp_tool/wrench_space.hpp>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -15,6 +17,7 @@
 #include <cstdint>
 #include <cstring>
 #include <ctime>
+#include <time.h>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -143,37 +146,15 @@ inline SurfaceSample sample_surface(const GraspObject& obj, int count, std::mt19
   return s;
 }
 
-/// Tangent basis of a contact with unit normal n (DESIGN.md): e = the coordinate axis with the
-/// smallest |n . e| (ties: lowest index), t1 = normalize(e - (e.n) n), t2 = n x t1.
-inline void tangent_basis(const Eigen::Vector3d& n, Eigen::Vector3d& t1, Eigen::Vector3d& t2) {
-  int axis = 0;
-  for (int k = 1; k < 3; ++k)
-    if (std::abs(n[k]) < std::abs(n[axis])) axis = k;
-  const Eigen::Vector3d e = Eigen::Vector3d::Unit(axis);
-  t1 = (e - e.dot(n) * n).normalized();
-  t2 = n.cross(t1);
-}
-
-/// Primitive wrenches of n contacts (DESIGN.md): 6 x (n m), column i*m + j is
-/// w_ij = [f_ij ; (p_i - c) x f_ij / rho] with f_ij = n_i + mu (cos theta_j t1 + sin theta_j t2),
-/// theta_j = 2 pi j / m (unit normal force). positions and normals are 3 x n.
-inline Eigen::MatrixXd primitive_wrenches(const Eigen::Matrix3Xd& positions, const Eigen::Matrix3Xd& normals,
-                                          const Eigen::Vector3d& center, double rho, double mu, int edges) {
-  const Eigen::Index n = positions.cols();
-  Eigen::MatrixXd w(6, n * edges);
-  const double pi = 3.14159265358979323846;
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const Eigen::Vector3d ni = normals.col(i);
-    Eigen::Vector3d t1, t2;
-    tangent_basis(ni, t1, t2);
-    const Eigen::Vector3d arm = positions.col(i) - center;
-    for (int j = 0; j < edges; ++j) {
-      const double theta = 2.0 * pi * j / edges;
-      const Eigen::Vector3d f = ni + mu * (std::cos(theta) * t1 + std::sin(theta) * t2);
-      w.col(i * edges + j).head<3>() = f;
-      w.col(i * edges + j).tail<3>() = arm.cross(f) / rho;
-    }
-  }
+/// Primitive wrenches of n contacts with unit normal forces, by the library's
+/// grasp_tool::primitive_wrenches (DESIGN.md conventions): 6 x (n m), column i*m + j = w_ij.
+/// positions and normals are 3 x n.
+inline Eigen::MatrixXd gws_points(const Eigen::Matrix3Xd& positions, const Eigen::Matrix3Xd& normals,
+                                  const Eigen::Vector3d& center, double rho, double mu, int edges) {
+  grasp_tool::WrenchMatrix w;
+  const Eigen::VectorXd mus = Eigen::VectorXd::Constant(1, mu);
+  const Eigen::VectorXd forces = Eigen::VectorXd::Ones(positions.cols());
+  grasp_tool::primitive_wrenches(positions, normals, mus, forces, edges, rho, center, w);
   return w;
 }
 
@@ -192,7 +173,7 @@ inline Eigen::Vector3d random_unit_vector(std::mt19937_64& rng) {
 inline Eigen::MatrixXd synthetic_gws(int contacts, double mu, int edges, std::mt19937_64& rng) {
   Eigen::Matrix3Xd p(3, contacts);
   for (int i = 0; i < contacts; ++i) p.col(i) = random_unit_vector(rng);
-  return primitive_wrenches(p, -p, Eigen::Vector3d::Zero(), 1.0, mu, edges);
+  return gws_points(p, -p, Eigen::Vector3d::Zero(), 1.0, mu, edges);
 }
 
 /// GWS of a random grasp on an object: n distinct contacts drawn from the surface sample.
@@ -211,7 +192,7 @@ inline Eigen::MatrixXd random_grasp_gws(const GraspObject& obj, const SurfaceSam
     p.col(i) = sample.points.col(pick[static_cast<std::size_t>(i)]);
     nrm.col(i) = sample.normals.col(pick[static_cast<std::size_t>(i)]);
   }
-  return primitive_wrenches(p, nrm, obj.center, obj.rho, mu, edges);
+  return gws_points(p, nrm, obj.center, obj.rho, mu, edges);
 }
 
 /// N points uniform in the unit ball (3 x N).
@@ -246,9 +227,18 @@ inline double mean(const std::vector<double>& v) {
   return s / static_cast<double>(v.size());
 }
 
-/// Seconds on a monotonic clock.
+/// Which clock now_seconds() reads. The CPU time of the calling thread (default) leaves out the
+/// time other processes hold the core, which on a shared machine is most of the noise; the
+/// timed code is single-threaded. Wall time (steady_clock) on request.
+inline bool use_wall_clock = false;
+
+/// Seconds on the selected clock (only differences are meaningful).
 inline double now_seconds() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+  if (use_wall_clock)
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
 /// "model name" from /proc/cpuinfo, or "unknown".

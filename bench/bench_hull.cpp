@@ -54,10 +54,11 @@ struct Config {
 [[noreturn]] void usage(const std::string& problem) {
   std::cerr << "bench_hull: " << problem << "\n"
             << "usage: bench_hull [--quick] [--check] [--write docs/benchmarks.md] [--mesh file.stl]\n"
-            << "                  [--sets N] [--reps R] [--seed S]\n"
+            << "                  [--sets N] [--reps R] [--seed S] [--wall]\n"
             << "  --quick   a few sets per size, no 100k-point clouds (seconds)\n"
             << "  --check   exit 1 if any hull disagrees with qhull\n"
-            << "  --write   replace the bench_hull block of the Hull section of that file\n";
+            << "  --write   replace the bench_hull block of the Hull section of that file\n"
+            << "  --wall    time with the wall clock instead of the thread's CPU time\n";
   std::exit(2);
 }
 
@@ -81,6 +82,7 @@ Config parse(int argc, char** argv) {
     const std::string a = argv[i];
     if (a == "--quick") cfg.quick = true;
     else if (a == "--check") cfg.check = true;
+    else if (a == "--wall") bench::use_wall_clock = true;
     else if (a == "--write") cfg.write_path = value(i);
     else if (a == "--mesh") cfg.mesh = value(i);
     else if (a == "--sets") { cfg.sets6 = positive(a, value(i)); sets_given = true; }
@@ -127,12 +129,12 @@ void report(const std::string& row, int set, const std::string& what) {
 
 /// Times every method on every set (interleaved, so load from other jobs hits all alike),
 /// checks the answers, and fills the row.
-void run_row(Row& row, const std::vector<Eigen::MatrixXd>& sets, int reps, OurHull& ours) {
+void run_row(Row& row, const std::vector<Eigen::MatrixXd>& sets, int reps, int warmup, OurHull& ours) {
   const double vol_tol = 1e-8;
   const int d = row.dim;
   const auto cgal = [d](const Eigen::MatrixXd& p) { return d == 6 ? bench::cgal_hull_6d(p) : bench::cgal_hull_3d(p); };
   // Warm-up: caches, allocator pools, our workspace capacity.
-  for (std::size_t s = 0; s < std::min<std::size_t>(sets.size(), 3); ++s) {
+  for (std::size_t s = 0; s < std::min<std::size_t>(sets.size(), static_cast<std::size_t>(warmup)); ++s) {
     ours.run(sets[s]);
     bench::qhull_hull(sets[s], "Qt");
     cgal(sets[s]);
@@ -278,7 +280,7 @@ int main(int argc, char** argv) {
       for (int s = 0; s < cfg.sets6; ++s)
         sets.push_back(source == "synthetic GWS" ? bench::synthetic_gws(contacts, mu, edges, rng)
                                                  : bench::random_grasp_gws(hammer, sample, contacts, mu, edges, rng));
-      run_row(row, sets, cfg.reps, ours);
+      run_row(row, sets, cfg.reps, cfg.quick ? 1 : 3, ours);
       std::cerr << "done: " << row.set << " " << row.points << " points\n";
       rows.push_back(std::move(row));
     }
@@ -304,7 +306,7 @@ int main(int argc, char** argv) {
     for (int s = 0; s < cl.sets; ++s)
       sets.emplace_back(std::string(cl.name) == "ball" ? bench::random_in_ball(cl.points, rng)
                                                        : bench::random_on_sphere(cl.points, rng));
-    run_row(row, sets, cfg.reps, ours);
+    run_row(row, sets, cfg.reps, cfg.quick ? 1 : 3, ours);
     std::cerr << "done: " << row.set << " " << row.points << " points\n";
     rows.push_back(std::move(row));
   }
@@ -316,7 +318,7 @@ int main(int argc, char** argv) {
      << std::thread::hardware_concurrency() << " cores, shared with other jobs), " << bench::compiler_id() << " "
      << GRASP_BENCH_BUILD_FLAGS << ", libqhull_r " << bench::qhull_version() << ", CGAL " << bench::cgal_version()
      << ".\n\nCommand (from the repository root): `" << cfg.command << "`\n\n"
-     << "Times are medians over the sets of the per-set time (" << (cfg.reps > 1 ? "best of " + std::to_string(cfg.reps) + " runs" : std::string("one run"))
+     << "Times are medians over the sets of the per-set " << (bench::use_wall_clock ? "wall time" : "CPU time of the benchmark thread (single-threaded code; leaves out time other jobs hold the core)") << " (" << (cfg.reps > 1 ? "best of " + std::to_string(cfg.reps) + " runs" : std::string("one run"))
      << ", after a warm-up; all methods on each set in turn); \"facets\" are means per set of each method's simplicial output (qhull \"Qt\" triangles, CGAL "
         "hull cells), which triangulate the polytope's non-simplicial facets differently; \"hyperplanes\" is "
         "the mean number of the polytope's facets (qhull's, coplanar pieces joined). 6-D sets: contacts x "
