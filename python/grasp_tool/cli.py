@@ -145,11 +145,17 @@ def _load_config(ctx, param, path):
     except tomllib.TOMLDecodeError as exc:
         raise click.BadParameter(f"{path}: not valid TOML ({_one_line(exc)})", ctx, param)
     data = data.get(ctx.command.name, data) if isinstance(data.get(ctx.command.name), dict) else data
-    names = {p.name: p for p in ctx.command.params if isinstance(p, click.Option) and p.name != "config"}
+    # Keys are the long option names (--max-aperture: max-aperture or max_aperture).
+    names = {}
+    for p in ctx.command.params:
+        if isinstance(p, click.Option) and p.name != "config":
+            for opt in p.opts:
+                if opt.startswith("--"):
+                    names[opt[2:].replace("-", "_")] = p.name
     values = {}
     for key, value in data.items():
-        name = key.replace("-", "_")
-        if name not in names or isinstance(value, dict):
+        name = names.get(key.replace("-", "_"))
+        if name is None or isinstance(value, dict):
             raise click.BadParameter(
                 f"{path}: unknown key {key!r} (expected one of {', '.join(sorted(n.replace('_', '-') for n in names))})",
                 ctx, param)
@@ -247,15 +253,15 @@ def _mu_label(mu: float) -> str:
 def _jacobian(points, center, rho) -> dict:
     """Grasp-matrix measures of the point-finger hand (DESIGN.md section 2)."""
     from . import ellipsoids
-    from .results import _get, number, vector
+    from .results import number, vector
 
     e = ellipsoids(points, center=center, torque_scale=rho)
-    sv = _get(e, "singular_values")
     return {
-        "singular_values": vector(sv),
-        "min_singular_value": number(_get(e, "min_singular_value", "sigma_min")),
-        "volume": number(_get(e, "volume", "ellipsoid_volume")),
-        "isotropy": number(_get(e, "isotropy", "isotropy_index")),
+        "singular_values": vector(e.singular_values),
+        "min_singular_value": number(e.min_singular_value),
+        "volume": number(e.wrench_volume),
+        "isotropy": number(e.isotropy),
+        "rank": int(e.rank),
     }
 
 
@@ -268,13 +274,19 @@ def _jacobian(points, center, rho) -> dict:
 def objects(fmt):
     """List the built-in objects (usable with --object NAME)."""
     from . import builtin_objects
+    from . import objects as objects_module
 
     names = list(builtin_objects())
+    info = {}
+    if hasattr(objects_module, "builtin_object_info"):  # descriptions and default masses
+        info = {d["name"]: d for d in objects_module.builtin_object_info()}
+    rows = [{"name": n, **{k: v for k, v in info.get(n, {}).items() if k != "name"}} for n in names]
     if fmt == "json":
-        click.echo(json.dumps({"objects": names}))
+        click.echo(json.dumps({"objects": rows}, indent=2))
     else:
-        for name in names:
-            click.echo(name)
+        width = max((len(n) for n in names), default=0)
+        for row in rows:
+            click.echo(f"{row['name']:<{width}}  {row.get('description', '')}".rstrip())
 
 
 # ---------------------------------------------------------------------------------------------

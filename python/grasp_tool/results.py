@@ -186,14 +186,23 @@ def stats(s) -> dict:
 
 
 def object_entry(obj, *, name: str, file=None, scale=None, units=None) -> dict:
-    """The `object` section: where it came from and its mass properties (object frame)."""
+    """The `object` section: where it came from and its mass properties (object frame).
+
+    `sha256` is the file's (for a built-in: load_object's digest of its generated arrays);
+    `scale` and `units` are what load_object applied when it says so, else what was asked.
+    """
+    sha = _get(obj, "sha256")
+    if file is not None and not sha:
+        sha = sha256_file(file)
+    applied_scale = _get(obj, "scale", default=scale)
+    applied_units = _get(obj, "units", default=units) or None
     entry = {
         "name": name,
         "file": None if file is None else str(file),
-        "sha256": None if file is None else sha256_file(file),
+        "sha256": sha or None,
         "builtin": file is None,
-        "scale": number(scale) if scale is not None else None,
-        "units": units,
+        "scale": None if applied_scale is None else number(applied_scale),
+        "units": applied_units,
         "vertices": int(len(obj.vertices)),
         "faces": int(len(obj.faces)),
         "center_of_mass": vector(obj.center_of_mass),
@@ -201,6 +210,11 @@ def object_entry(obj, *, name: str, file=None, scale=None, units=None) -> dict:
         "is_closed": bool(_get(obj, "is_closed", default=True)),
         "warnings": [str(w) for w in (_get(obj, "warnings", default=()) or ())],
     }
+    for key in ("mass", "volume"):
+        if _get(obj, key) is not None:
+            entry[key] = number(_get(obj, key))
+    if _get(obj, "frame_origin") is not None:
+        entry["frame_origin"] = vector(obj.frame_origin)
     samples = _get(obj, "samples")
     if samples is not None:
         entry["samples"] = int(len(samples.points))

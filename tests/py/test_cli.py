@@ -138,3 +138,210 @@ def test_mu_and_budget_types():
     assert budget.convert("5000", None, None) == {"evaluations": 5000}
     assert budget.convert("1.5s", None, None) == {"seconds": 1.5}
     assert budget.convert(200, None, None) == {"evaluations": 200}
+
+
+# ---------------------------------------------------------------------------------------------
+# With the library: objects, optimize and evaluate on small problems
+
+FAST = ["--samples", "200", "--budget", "3000", "--seed", "3"]
+
+
+def test_objects_lists_the_builtins():
+    names = list(grasp_tool.builtin_objects())
+    assert "screwdriver" in names
+    result = invoke(["objects"])
+    assert result.exit_code == 0
+    assert [line.split()[0] for line in result.stdout.splitlines()] == names
+    listed = json.loads(invoke(["objects", "--format", "json"]).stdout)["objects"]
+    assert [o["name"] for o in listed] == names
+    proc = run(["objects"])
+    assert proc.returncode == 0 and proc.stdout == result.stdout and proc.stderr == ""
+
+
+def test_bad_object_name_exits_2():
+    result = invoke(["optimize", "--object", "spanner"])
+    assert result.exit_code == 2 and "screwdriver" in one_line_error(result.stderr)
+
+
+@pytest.mark.parametrize("content,name", [(b"", "empty.stl"), (b"this is not a mesh\n" * 5, "garbage.obj"),
+                                          (b"solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\n", "cut.stl")])
+def test_bad_mesh_exits_2_with_one_line(tmp_path, content, name):
+    mesh = tmp_path / name
+    mesh.write_bytes(content)
+    out = tmp_path / "out"
+    result = invoke(["optimize", "--mesh", str(mesh), "--out", str(out), *FAST])
+    assert result.exit_code == 2 and name in one_line_error(result.stderr)
+    proc = run(["optimize", "--mesh", str(mesh), "--out", str(out), *FAST])
+    assert proc.returncode == 2 and name in one_line_error(proc.stderr)
+    assert not out.exists()
+
+
+@pytest.fixture(scope="module")
+def json_run(tmp_path_factory):
+    """One run without visuals, for the numbers."""
+    out = tmp_path_factory.mktemp("run") / "out"
+    result = invoke(["optimize", "--object", "screwdriver", "--mu", "0.3,0.5", "--grasp", "both",
+                     "--out", str(out), "--no-visuals", "--format", "json", *FAST])
+    return out, result
+
+
+def test_optimize_json_matches_the_api(json_run):
+    out, result = json_run
+    assert result.exit_code == 0, result.output
+    assert result.stderr == ""  # no progress or logs when stderr is not a terminal
+    doc = json.loads(result.stdout)
+    assert doc == json.loads((out / "result.json").read_text())
+    from grasp_tool import results as R
+
+    R.validate(doc)
+    obj = grasp_tool.load_object("screwdriver", samples=200, seed=3)
+    assert doc["object"]["center_of_mass"] == [float(x) for x in obj.center_of_mass]
+    assert doc["object"]["radius"] == float(obj.radius)
+    assert [(e["grasp"], e["mu"]) for e in doc["results"]] == [
+        ("power", 0.3), ("power", 0.5), ("precision", 0.3), ("precision", 0.5)]
+    for e in doc["results"]:
+        res = grasp_tool.optimize(obj, contacts=3, mu=e["mu"], grasp=e["grasp"], seed=3,
+                                  budget=cli._api_budget({"evaluations": 3000}))
+        assert e["found"] and res.best.force_closure
+        assert e["quality"]["value"] == float(res.best.quality)
+        assert [c["index"] for c in e["contacts"]] == [int(i) for i in res.best.indices]
+        for c, p, n in zip(e["contacts"], res.best.points, res.best.normals):
+            assert c["position"] == [float(x) for x in p] and c["normal"] == [float(x) for x in n]
+        assert e["stats"]["evaluations"] == int(res.stats.evaluations)
+        ell = grasp_tool.ellipsoids(res.best.points, center=obj.center_of_mass, torque_scale=obj.radius)
+        assert e["jacobian"]["singular_values"] == [float(x) for x in ell.singular_values]
+        # The quality is the library's own measure of the returned contacts.
+        q = grasp_tool.grasp_quality(res.best.points, res.best.normals, mu=e["mu"],
+                                     torque_scale=obj.radius, center=obj.center_of_mass)
+        measured = q.epsilon if e["grasp"] == "power" else q.precision
+        assert measured == pytest.approx(e["quality"]["value"], rel=1e-9)
+
+
+def test_optimize_text_table(tmp_path):
+    result = invoke(["optimize", "--object", "screwdriver", "--out", str(tmp_path / "o"), "--no-visuals", *FAST])
+    assert result.exit_code == 0, result.output
+    doc = json.loads((tmp_path / "o" / "result.json").read_text())
+    value = doc["results"][0]["quality"]["value"]
+    assert f"{value:.6g}" in result.stdout and "epsilon" in result.stdout
+
+
+def test_no_force_closure_exits_3(tmp_path):
+    # With mu = 0 no grasp of 6 or fewer contacts is force closure (DESIGN.md, issue 3).
+    out = tmp_path / "out"
+    result = invoke(["optimize", "--object", "screwdriver", "--mu", "0", "--out", str(out), *FAST])
+    assert result.exit_code == 3, result.output
+    assert "no force-closure grasp" in one_line_error(result.stderr)
+    doc = json.loads((out / "result.json").read_text())
+    assert doc["results"][0]["found"] is False and doc["results"][0]["contacts"] == []
+    proc = run(["optimize", "--object", "screwdriver", "--mu", "0", "--out", str(tmp_path / "p"),
+                "--no-visuals", *FAST])
+    assert proc.returncode == 3
+
+
+def test_second_run_needs_force(tmp_path):
+    out = tmp_path / "out"
+    args = ["optimize", "--object", "screwdriver", "--out", str(out), *FAST]
+    assert invoke(args).exit_code == 0
+    files = sorted(p for p in out.rglob("*") if p.is_file())
+    before = {p: (p.read_bytes(), p.stat().st_mtime_ns) for p in files}
+    assert len(files) >= 6  # result.json, report.html, viewer.html, 2 PNGs, 1 GLB
+    for result in (invoke(args), run(args)):
+        code = getattr(result, "exit_code", getattr(result, "returncode", None))
+        assert code == 2 and "--force" in one_line_error(result.stderr)
+    assert sorted(p for p in out.rglob("*") if p.is_file()) == files
+    assert {p: (p.read_bytes(), p.stat().st_mtime_ns) for p in files} == before
+    assert invoke([*args, "--force"]).exit_code == 0
+    assert json.loads((out / "result.json").read_text())["created"]
+
+
+def test_config_file_and_overrides(tmp_path):
+    config = tmp_path / "run.toml"
+    config.write_text(f'object = "screwdriver"\nmu = [0.3, 0.5]\ngrasp = "precision"\nsamples = 200\n'
+                      f'budget = 3000\nvisuals = false\nout = "{tmp_path / "cfg"}"\n')
+    result = invoke(["optimize", "--config", str(config), "--mu", "0.4", "--format", "json"])
+    assert result.exit_code == 0, result.output
+    doc = json.loads(result.stdout)
+    assert doc["parameters"]["mu"] == [0.4] and doc["parameters"]["grasp"] == ["precision"]
+    assert doc["parameters"]["samples"] == 200 and doc["parameters"]["budget"] == {"evaluations": 3000}
+    assert (tmp_path / "cfg" / "result.json").is_file() and not (tmp_path / "cfg" / "images").exists()
+
+
+def test_evaluate_the_optimum_scores_one(json_run):
+    out, _ = json_run
+    result = invoke(["evaluate", "--object", "screwdriver", "--samples", "200", "--seed", "3",
+                     "--grasp-file", str(out / "result.json"), "--format", "json"])
+    assert result.exit_code == 0, result.output
+    doc = json.loads(result.stdout)
+    best = json.loads((out / "result.json").read_text())["results"][0]
+    assert doc["grasp"] == "power" and doc["mu"] == best["mu"]
+    assert doc["measures"]["force_closure"] is True
+    assert doc["measures"]["epsilon"] == pytest.approx(best["quality"]["value"], rel=1e-9)
+    assert doc["value"] == pytest.approx(1.0, rel=1e-9)
+    text = invoke(["evaluate", "--object", "screwdriver", "--samples", "200", "--seed", "3",
+                   "--grasp-file", str(out / "result.json"), "--grasp", "precision", "--mu", "0.5"])
+    assert text.exit_code == 0 and "value (precision)" in text.stdout
+
+
+def test_evaluate_a_grasp_file_with_measured_forces(json_run, tmp_path):
+    out, _ = json_run
+    best = json.loads((out / "result.json").read_text())["results"][1]  # power, mu 0.5
+    contacts = [{"position": c["position"], "normal": c["normal"], "force": 2.0} for c in best["contacts"]]
+    grasp = tmp_path / "grasp.json"
+    grasp.write_text(json.dumps({"format": "grasp-tool-grasp", "version": 1, "mu": 0.5, "contacts": contacts,
+                                 "target": {"grasp": "power", "quality": best["quality"]["value"]}}))
+    result = invoke(["evaluate", "--object", "screwdriver", "--grasp-file", str(grasp), "--format", "json"])
+    assert result.exit_code == 0, result.output
+    doc = json.loads(result.stdout)
+    obj = grasp_tool.load_object("screwdriver")
+    q = grasp_tool.grasp_quality([c["position"] for c in contacts], [c["normal"] for c in contacts], mu=0.5,
+                                 forces=[2.0] * len(contacts), torque_scale=obj.radius, center=obj.center_of_mass)
+    assert doc["measures"]["epsilon"] == float(q.epsilon)
+    # Twice the planning force: the wrench space scales by 2, and so does epsilon (DESIGN.md).
+    assert doc["value"] == pytest.approx(2.0, rel=1e-6)
+    # Normals omitted: taken from the mesh, still force closure.
+    for c in contacts:
+        del c["normal"]
+    grasp.write_text(json.dumps({"contacts": contacts, "mu": 0.5}))
+    result = invoke(["evaluate", "--object", "screwdriver", "--grasp-file", str(grasp), "--format", "json"])
+    assert result.exit_code in (0, 3) and json.loads(result.stdout)["normals_from_mesh"] is True
+
+
+def test_evaluate_exit_codes(json_run, tmp_path):
+    out, _ = json_run
+    best = json.loads((out / "result.json").read_text())["results"][0]
+    grasp = tmp_path / "g.json"
+    grasp.write_text(json.dumps({"mu": 0.0, "contacts": best["contacts"]}))
+    result = invoke(["evaluate", "--object", "screwdriver", "--grasp-file", str(grasp)])
+    assert result.exit_code == 3 and "not force closure" in one_line_error(result.stderr)
+    for bad, needle in [("[1, 2]", "expected a JSON object"), ("{", "not valid JSON"),
+                        ('{"contacts": [{"position": [0, 0]}, {"position": [0, 0, 1]}]}', "'position'"),
+                        ('{"contacts": [{"position": [0, 0, 0]}]}', "2 to 16 contacts"),
+                        ('{"format": "other", "contacts": []}', "grasp-tool-grasp")]:
+        grasp.write_text(bad)
+        result = invoke(["evaluate", "--object", "screwdriver", "--grasp-file", str(grasp)])
+        assert result.exit_code == 2 and needle in one_line_error(result.stderr), (bad, result.output)
+    proc = run(["evaluate", "--object", "screwdriver", "--grasp-file", str(grasp)])
+    assert proc.returncode == 2
+
+
+def test_optimize_visuals_from_the_command(tmp_path):
+    from test_visuals import URL, is_red, pixel_of, read_png
+
+    out = tmp_path / "out"
+    result = invoke(["optimize", "--object", "screwdriver", "--out", str(out), *FAST])
+    assert result.exit_code == 0, result.output
+    doc = json.loads((out / "result.json").read_text())
+    entry = doc["results"][0]
+    assert len(entry["visuals"]["images"]) >= 2
+    for image in entry["visuals"]["images"]:
+        img = read_png(out / image["path"])
+        assert img.shape == (image["height"], image["width"], 3)
+        for c in entry["contacts"]:
+            col, row = pixel_of(c["position"], image["camera"], (image["width"], image["height"]))
+            assert is_red(img[row, col])
+    import trimesh
+
+    scene = trimesh.load(out / entry["visuals"]["glb"], force="scene")
+    assert {"object", "contact_0", "cone_0", "force_0"} <= set(scene.graph.nodes_geometry)
+    for page in ("viewer.html", "report.html"):
+        assert not URL.search((out / page).read_text())
