@@ -412,12 +412,13 @@ def _search(obj, log, **kwargs):
     bar = log.progress(total=100, desc=f"{kwargs['grasp']} mu {_mu_label(kwargs['mu'])}")
     state = {"last": 0}
 
-    def progress(done, total=None, *rest):
-        fraction = done if total is None else done / max(total, 1)
+    def progress(done, total):  # units are the strategy's (evaluations, generations, ms)
+        fraction = done / max(total, 1)
         n = int(round(100 * min(max(fraction, 0.0), 1.0)))
         if n > state["last"]:
             bar.update(n - state["last"])
             state["last"] = n
+        return True  # go on (False would cancel the search)
 
     try:
         return api_optimize(obj, progress=progress, **kwargs)
@@ -434,6 +435,7 @@ def _entry(obj, res, grasp, mu, rho) -> dict:
     entry = {
         "grasp": grasp, "mu": float(mu), "found": found,
         "quality": R.quality(grasp, getattr(best, "quality", None) if found else None, found),
+        "measures": R.measures(best) if found else None,
         "contacts": [], "jacobian": None,
         "ggl": R.ggl_rows(getattr(res, "ggl", None), top=10),
         "stats": R.stats(getattr(res, "stats", {})),

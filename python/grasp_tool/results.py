@@ -178,11 +178,35 @@ def ggl_rows(ggl, top: int) -> list[dict]:
 
 
 def stats(s) -> dict:
-    return {
+    """Search counters: evaluations, force-closure grasps among them, seconds, and what else
+    the search reports (pruned, generations, threads, whether a time limit or a cancel ended it)."""
+    out = {
         "evaluations": int(_get(s, "evaluations", default=0)),
-        "force_closure": int(_get(s, "force_closure", "force_closure_count", "fc", default=0)),
+        "force_closure": int(_get(s, "force_closure", default=0)),
         "seconds": number(_get(s, "seconds", default=0.0)),
     }
+    for key in ("pruned", "generations", "threads"):
+        if _get(s, key) is not None:
+            out[key] = int(_get(s, key))
+    for key in ("time_limited", "cancelled"):
+        if _get(s, key) is not None:
+            out[key] = bool(_get(s, key))
+    return out
+
+
+def measures(best) -> dict | None:
+    """Both quality measures, the GWS rank and the weakest direction of a found grasp."""
+    if best is None:
+        return None
+    out = {}
+    for key in ("epsilon", "precision"):
+        if _get(best, key) is not None:
+            out[key] = number(_get(best, key))
+    if _get(best, "rank") is not None:
+        out["rank"] = int(best.rank)
+    if _get(best, "weakest_direction") is not None:
+        out["weakest_direction"] = vector(best.weakest_direction)
+    return out
 
 
 def object_entry(obj, *, name: str, file=None, scale=None, units=None) -> dict:

@@ -201,7 +201,7 @@ def test_optimize_json_matches_the_api(json_run):
         ("power", 0.3), ("power", 0.5), ("precision", 0.3), ("precision", 0.5)]
     for e in doc["results"]:
         res = grasp_tool.optimize(obj, contacts=3, mu=e["mu"], grasp=e["grasp"], seed=3,
-                                  budget=cli._api_budget({"evaluations": 3000}))
+                                  budget={"evaluations": 3000})
         assert e["found"] and res.best.force_closure
         assert e["quality"]["value"] == float(res.best.quality)
         assert [c["index"] for c in e["contacts"]] == [int(i) for i in res.best.indices]
