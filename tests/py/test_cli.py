@@ -146,6 +146,28 @@ def test_mu_and_budget_types():
 FAST = ["--samples", "200", "--budget", "3000", "--seed", "3"]
 
 
+def _implemented(call) -> bool:
+    """False while a library function is still the placeholder of a topic not landed yet."""
+    try:
+        call()
+    except NotImplementedError:
+        return False
+    except RuntimeError as exc:
+        return "not implemented" not in str(exc)
+    except ValueError:
+        pass
+    return True
+
+
+# Until the hull (issue 2) and the search (issue 5) land on main, the runs below cannot happen.
+needs_search = pytest.mark.skipif(
+    not (_implemented(lambda: grasp_tool.optimize(None))
+         and _implemented(lambda: grasp_tool.grasp_quality([[0, 0, 1.0], [0, 1.0, 0], [1.0, 0, 0]],
+                                                           [[0, 0, -1.0], [0, -1.0, 0], [-1.0, 0, 0]],
+                                                           mu=0.5, torque_scale=1.0))),
+    reason="grasp_tool.optimize / grasp_quality not implemented on this branch yet")
+
+
 def test_objects_lists_the_builtins():
     names = list(grasp_tool.builtin_objects())
     assert "screwdriver" in names
@@ -185,6 +207,7 @@ def json_run(tmp_path_factory):
     return out, result
 
 
+@needs_search
 def test_optimize_json_matches_the_api(json_run):
     out, result = json_run
     assert result.exit_code == 0, result.output
@@ -217,6 +240,7 @@ def test_optimize_json_matches_the_api(json_run):
         assert measured == pytest.approx(e["quality"]["value"], rel=1e-9)
 
 
+@needs_search
 def test_optimize_text_table(tmp_path):
     result = invoke(["optimize", "--object", "screwdriver", "--out", str(tmp_path / "o"), "--no-visuals", *FAST])
     assert result.exit_code == 0, result.output
@@ -225,6 +249,7 @@ def test_optimize_text_table(tmp_path):
     assert f"{value:.6g}" in result.stdout and "epsilon" in result.stdout
 
 
+@needs_search
 def test_no_force_closure_exits_3(tmp_path):
     # With mu = 0 no grasp of 6 or fewer contacts is force closure (DESIGN.md, issue 3).
     out = tmp_path / "out"
@@ -238,6 +263,7 @@ def test_no_force_closure_exits_3(tmp_path):
     assert proc.returncode == 3
 
 
+@needs_search
 def test_second_run_needs_force(tmp_path):
     out = tmp_path / "out"
     args = ["optimize", "--object", "screwdriver", "--out", str(out), *FAST]
@@ -254,6 +280,7 @@ def test_second_run_needs_force(tmp_path):
     assert json.loads((out / "result.json").read_text())["created"]
 
 
+@needs_search
 def test_config_file_and_overrides(tmp_path):
     config = tmp_path / "run.toml"
     config.write_text(f'object = "screwdriver"\nmu = [0.3, 0.5]\ngrasp = "precision"\nsamples = 200\n'
@@ -266,6 +293,7 @@ def test_config_file_and_overrides(tmp_path):
     assert (tmp_path / "cfg" / "result.json").is_file() and not (tmp_path / "cfg" / "images").exists()
 
 
+@needs_search
 def test_evaluate_the_optimum_scores_one(json_run):
     out, _ = json_run
     result = invoke(["evaluate", "--object", "screwdriver", "--samples", "200", "--seed", "3",
@@ -282,6 +310,7 @@ def test_evaluate_the_optimum_scores_one(json_run):
     assert text.exit_code == 0 and "value (precision)" in text.stdout
 
 
+@needs_search
 def test_evaluate_a_grasp_file_with_measured_forces(json_run, tmp_path):
     out, _ = json_run
     best = json.loads((out / "result.json").read_text())["results"][1]  # power, mu 0.5
@@ -306,6 +335,7 @@ def test_evaluate_a_grasp_file_with_measured_forces(json_run, tmp_path):
     assert result.exit_code in (0, 3) and json.loads(result.stdout)["normals_from_mesh"] is True
 
 
+@needs_search
 def test_evaluate_exit_codes(json_run, tmp_path):
     out, _ = json_run
     best = json.loads((out / "result.json").read_text())["results"][0]
@@ -324,6 +354,7 @@ def test_evaluate_exit_codes(json_run, tmp_path):
     assert proc.returncode == 2
 
 
+@needs_search
 def test_optimize_visuals_from_the_command(tmp_path):
     from test_visuals import URL, is_red, pixel_of, read_png
 
