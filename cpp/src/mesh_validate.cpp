@@ -67,6 +67,26 @@ int weld_by_position(const Eigen::Matrix3Xd& V, std::vector<int>& remap) {
   return merged;
 }
 
+// Stable counting sort of items 0..n-1 by key(i) in [0, range), then insertion sort of each
+// bucket by `less` (stable too): linear for meshes, whose buckets (the faces around one
+// vertex) hold a handful of items.
+template <class Key, class Less>
+std::vector<int> bucket_order(int n, int range, Key key, Less less) {
+  std::vector<int> start(static_cast<std::size_t>(range) + 1, 0);
+  for (int i = 0; i < n; ++i) ++start[key(i) + 1];
+  for (int b = 0; b < range; ++b) start[b + 1] += start[b];
+  std::vector<int> order(n), fill(start.begin(), start.end() - 1);
+  for (int i = 0; i < n; ++i) order[fill[key(i)]++] = i;
+  for (int b = 0; b < range; ++b)
+    for (int i = start[b] + 1; i < start[b + 1]; ++i) {
+      const int x = order[i];
+      int j = i;
+      for (; j > start[b] && less(x, order[j - 1]); --j) order[j] = order[j - 1];
+      order[j] = x;
+    }
+  return order;
+}
+
 struct UnionFind {
   std::vector<int> parent;
   explicit UnionFind(int n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
@@ -122,9 +142,6 @@ MeshReport validate_mesh(Mesh& mesh, const std::string& name) {
   Eigen::Matrix3Xi F(3, nf0);
   long nf = 0;
   {
-    std::vector<std::uint64_t> keys;
-    keys.reserve(nf0);
-    std::vector<long> order;
     for (long f = 0; f < nf0; ++f) {
       int a = remap[mesh.F(0, f)], b = remap[mesh.F(1, f)], c = remap[mesh.F(2, f)];
       if (a == b || b == c || a == c) {
@@ -133,19 +150,19 @@ MeshReport validate_mesh(Mesh& mesh, const std::string& name) {
       }
       F.col(nf++) << a, b, c;
     }
-    // Duplicates: sort faces by their sorted vertex triple, keep the first of each run.
-    std::vector<std::array<int, 4>> sorted(nf);
+    // Duplicates: order faces by their sorted vertex triple, keep the first of each run.
+    std::vector<std::array<int, 3>> tri(nf);
     for (long f = 0; f < nf; ++f) {
-      std::array<int, 3> t = {F(0, f), F(1, f), F(2, f)};
-      std::sort(t.begin(), t.end());
-      sorted[f] = {t[0], t[1], t[2], static_cast<int>(f)};
+      tri[f] = {F(0, f), F(1, f), F(2, f)};
+      std::sort(tri[f].begin(), tri[f].end());
     }
-    std::sort(sorted.begin(), sorted.end());
+    const std::vector<int> order = bucket_order(
+        static_cast<int>(nf), static_cast<int>(nv0), [&](int f) { return tri[f][0]; },
+        [&](int a, int b) { return tri[a] < tri[b]; });
     std::vector<char> keep(nf, 1);
     for (long i = 1; i < nf; ++i)
-      if (sorted[i][0] == sorted[i - 1][0] && sorted[i][1] == sorted[i - 1][1] &&
-          sorted[i][2] == sorted[i - 1][2]) {
-        keep[sorted[i][3]] = 0;
+      if (tri[order[i]] == tri[order[i - 1]]) {
+        keep[order[i]] = 0;
         ++rep.duplicate_faces;
       }
     long w = 0;
@@ -174,7 +191,8 @@ MeshReport validate_mesh(Mesh& mesh, const std::string& name) {
     mesh.F = std::move(F);
   }
 
-  // 4. Edges: sort the 3 nf half-edges by undirected key; runs of equal keys are one edge.
+  // 4. Edges: group the 3 nf half-edges by undirected key; runs of equal keys are one edge.
+  const int nv_compact = static_cast<int>(mesh.V.cols());
   struct HalfEdge {
     std::uint64_t key;
     int face;
@@ -187,9 +205,16 @@ MeshReport validate_mesh(Mesh& mesh, const std::string& name) {
       const std::uint32_t lo = std::min(a, b), hi = std::max(a, b);
       he[3 * f + k] = {(std::uint64_t(lo) << 32) | hi, static_cast<int>(f), a < b};
     }
-  std::sort(he.begin(), he.end(), [](const HalfEdge& x, const HalfEdge& y) {
-    return x.key != y.key ? x.key < y.key : x.face < y.face;
-  });
+  {
+    // Runs of equal keys: bucket by the lower vertex, then by the upper one (face order kept).
+    const std::vector<int> order = bucket_order(
+        static_cast<int>(he.size()), nv_compact,
+        [&](int i) { return static_cast<int>(he[i].key >> 32); },
+        [&](int i, int j) { return (he[i].key & 0xffffffffu) < (he[j].key & 0xffffffffu); });
+    std::vector<HalfEdge> sorted(he.size());
+    for (std::size_t i = 0; i < he.size(); ++i) sorted[i] = he[order[i]];
+    he.swap(sorted);
+  }
   // Adjacency across manifold edges: (neighbour, same_direction) per face, up to 3.
   std::vector<std::array<int, 3>> nbr(nf, {-1, -1, -1});
   std::vector<std::array<char, 3>> same(nf, {0, 0, 0});

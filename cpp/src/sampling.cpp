@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <queue>
 #include <string>
 #include <vector>
 
@@ -58,7 +57,7 @@ void draw(const Mesh& m, const FaceTable& t, std::uint64_t seed, Eigen::Index co
   out.points.resize(3, count);
   out.normals.resize(3, count);
   out.faces.resize(count);
-#pragma omp parallel for schedule(static) if (count >= 4096)
+#pragma omp parallel for schedule(static) if (count >= 50000)
   for (Eigen::Index k = 0; k < count; ++k) {
     std::uint64_t s = seed * 0xd1342543de82ef95ULL + static_cast<std::uint64_t>(k);
     s = splitmix(s);  // decorrelate neighbouring k
@@ -73,78 +72,152 @@ void draw(const Mesh& m, const FaceTable& t, std::uint64_t seed, Eigen::Index co
   }
 }
 
-// Weighted sample elimination (Yuksel 2015) of `cand` down to `count` points.
+// Max-heap of point weights with decrease-key (weights only drop during elimination).
+// Ties go to the lowest index, so the result is deterministic.
+class WeightHeap {
+ public:
+  explicit WeightHeap(const std::vector<double>& w) : w_(w), heap_(w.size()), pos_(w.size()) {
+    for (std::size_t i = 0; i < w.size(); ++i) heap_[i] = pos_[i] = static_cast<int>(i);
+    for (std::size_t i = w.size() / 2; i-- > 0;) down(i);
+  }
+  int top() const { return heap_[0]; }
+  void pop() {
+    const int last = heap_.back();
+    heap_.pop_back();
+    if (heap_.empty()) return;
+    heap_[0] = last;
+    pos_[last] = 0;
+    down(0);
+  }
+  void decreased(int i) { down(static_cast<std::size_t>(pos_[i])); }
+  std::vector<double>& weights() { return w_; }
+
+ private:
+  bool above(int a, int b) const { return w_[a] > w_[b] || (w_[a] == w_[b] && a < b); }
+  void down(std::size_t k) {
+    const std::size_t n = heap_.size();
+    for (;;) {
+      std::size_t best = k;
+      const std::size_t l = 2 * k + 1, r = l + 1;
+      if (l < n && above(heap_[l], heap_[best])) best = l;
+      if (r < n && above(heap_[r], heap_[best])) best = r;
+      if (best == k) return;
+      std::swap(heap_[k], heap_[best]);
+      pos_[heap_[k]] = static_cast<int>(k);
+      pos_[heap_[best]] = static_cast<int>(best);
+      k = best;
+    }
+  }
+  std::vector<double> w_;
+  std::vector<int> heap_, pos_;
+};
+
+// Weighted sample elimination (Yuksel 2015) of the columns of P down to `count` points:
+// repeatedly drop the point with the largest sum of (1 - d/(2 rmax))^8 over its neighbours.
 std::vector<int> eliminate(const Eigen::Matrix3Xd& P, double area, int count) {
   const int n = static_cast<int>(P.cols());
   const double rmax = std::sqrt(area / (2.0 * std::sqrt(3.0) * count));
   const double rmin = rmax * (1.0 - std::pow(static_cast<double>(count) / n, 1.5)) * 0.65;
   const double r2 = 2.0 * rmax;
 
-  // Grid of cell size >= 2 rmax: neighbours within 2 rmax are in the 27 surrounding cells.
+  // Points sorted by grid cell (size >= 2 rmax, so neighbours are in the 27 cells around).
   Eigen::AlignedBox3d box;
   for (int i = 0; i < n; ++i) box.extend(P.col(i));
   const double cell = std::max(r2, box.sizes().maxCoeff() / 1e6);
-  auto cell_of = [&](int i, int axis) {
+  auto coord = [&](int i, int axis) {
     return static_cast<std::int64_t>(std::floor((P(axis, i) - box.min()(axis)) / cell));
   };
   auto key = [](std::int64_t x, std::int64_t y, std::int64_t z) {
     return (x << 42) | (y << 21) | z;
   };
-  std::vector<std::pair<std::int64_t, int>> cells(n);
-  for (int i = 0; i < n; ++i) cells[i] = {key(cell_of(i, 0), cell_of(i, 1), cell_of(i, 2)), i};
-  std::sort(cells.begin(), cells.end());
+  std::vector<std::pair<std::int64_t, int>> sorted(n);
+  for (int i = 0; i < n; ++i) sorted[i] = {key(coord(i, 0), coord(i, 1), coord(i, 2)), i};
+  std::sort(sorted.begin(), sorted.end());
+  // Occupied cells: key -> [begin, end) in `sorted`, in an open-addressing table.
+  std::vector<std::int64_t> cell_key;
+  std::vector<int> cell_begin;
+  for (int k = 0; k < n; ++k)
+    if (k == 0 || sorted[k].first != sorted[k - 1].first) {
+      cell_key.push_back(sorted[k].first);
+      cell_begin.push_back(k);
+    }
+  cell_begin.push_back(n);
+  const std::size_t cells = cell_key.size();
+  std::size_t cap = 16;
+  while (cap < 2 * cells) cap <<= 1;
+  std::vector<int> table(cap, -1);
+  auto slot = [&](std::int64_t k) {
+    std::uint64_t h = static_cast<std::uint64_t>(k) * 0x9e3779b97f4a7c15ULL;
+    return static_cast<std::size_t>(h >> 20) & (cap - 1);
+  };
+  for (std::size_t c = 0; c < cells; ++c) {
+    std::size_t h = slot(cell_key[c]);
+    while (table[h] >= 0) h = (h + 1) & (cap - 1);
+    table[h] = static_cast<int>(c);
+  }
+  auto find = [&](std::int64_t k) {
+    for (std::size_t h = slot(k);; h = (h + 1) & (cap - 1)) {
+      if (table[h] < 0) return -1;
+      if (cell_key[table[h]] == k) return table[h];
+    }
+  };
 
-  // Neighbour lists (CSR) with the weight each neighbour contributes.
-  auto weight = [&](double d) {
-    const double dd = std::max(d, rmin);
-    return std::pow(1.0 - dd / r2, 8);
+  // Neighbour lists (CSR, in the order of `sorted`) with each neighbour's weight term.
+  auto term = [&](double d) {
+    const double t = 1.0 - std::max(d, rmin) / r2;
+    const double t2 = t * t, t4 = t2 * t2;
+    return t4 * t4;
   };
   std::vector<int> start(n + 1, 0), nbr;
   std::vector<double> contrib;
   nbr.reserve(static_cast<std::size_t>(n) * 24);
   contrib.reserve(static_cast<std::size_t>(n) * 24);
-  for (int i = 0; i < n; ++i) {
-    const std::int64_t cx = cell_of(i, 0), cy = cell_of(i, 1), cz = cell_of(i, 2);
+  std::vector<int> owner(n);  // sorted position of each point's list
+  int around[27];
+  for (std::size_t c = 0; c < cells; ++c) {
+    const std::int64_t k = cell_key[c];
+    const std::int64_t cx = k >> 42, cy = (k >> 21) & 0x1fffff, cz = k & 0x1fffff;
+    int na = 0;
     for (std::int64_t dx = -1; dx <= 1; ++dx)
       for (std::int64_t dy = -1; dy <= 1; ++dy)
         for (std::int64_t dz = -1; dz <= 1; ++dz) {
           if (cx + dx < 0 || cy + dy < 0 || cz + dz < 0) continue;
-          const std::int64_t k = key(cx + dx, cy + dy, cz + dz);
-          auto it = std::lower_bound(cells.begin(), cells.end(), std::make_pair(k, -1));
-          for (; it != cells.end() && it->first == k; ++it) {
-            const int j = it->second;
-            if (j == i) continue;
-            const double d = (P.col(i) - P.col(j)).norm();
-            if (d < r2) {
-              nbr.push_back(j);
-              contrib.push_back(weight(d));
-            }
+          const int d = find(key(cx + dx, cy + dy, cz + dz));
+          if (d >= 0) around[na++] = d;
+        }
+    for (int a = cell_begin[c]; a < cell_begin[c + 1]; ++a) {
+      const int i = sorted[a].second;
+      owner[i] = a;
+      const Eigen::Vector3d p = P.col(i);
+      for (int q = 0; q < na; ++q)
+        for (int b = cell_begin[around[q]]; b < cell_begin[around[q] + 1]; ++b) {
+          const int j = sorted[b].second;
+          if (j == i) continue;
+          const double d2 = (P.col(j) - p).squaredNorm();
+          if (d2 < r2 * r2) {
+            nbr.push_back(j);
+            contrib.push_back(term(std::sqrt(d2)));
           }
         }
-    start[i + 1] = static_cast<int>(nbr.size());
+      start[a + 1] = static_cast<int>(nbr.size());
+    }
   }
 
-  std::vector<double> w(n, 0.0);
+  std::vector<double> w0(n, 0.0);
   for (int i = 0; i < n; ++i)
-    for (int e = start[i]; e < start[i + 1]; ++e) w[i] += contrib[e];
-  // Max-heap of (weight, -index): ties go to the lowest index, deterministically. Entries go
-  // stale when a weight drops; a stale entry is skipped when popped.
-  std::priority_queue<std::pair<double, int>> heap;
-  for (int i = 0; i < n; ++i) heap.push({w[i], -i});
+    for (int e = start[owner[i]]; e < start[owner[i] + 1]; ++e) w0[i] += contrib[e];
+  WeightHeap heap(w0);
+  std::vector<double>& w = heap.weights();
   std::vector<char> alive(n, 1);
-  int left = n;
-  while (left > count && !heap.empty()) {
-    const auto [wi, mi] = heap.top();
+  for (int left = n; left > count; --left) {
+    const int i = heap.top();
     heap.pop();
-    const int i = -mi;
-    if (!alive[i] || wi != w[i]) continue;
     alive[i] = 0;
-    --left;
-    for (int e = start[i]; e < start[i + 1]; ++e) {
+    for (int e = start[owner[i]]; e < start[owner[i] + 1]; ++e) {
       const int j = nbr[e];
       if (!alive[j]) continue;
       w[j] -= contrib[e];
-      heap.push({w[j], -j});
+      heap.decreased(j);
     }
   }
   std::vector<int> keep;

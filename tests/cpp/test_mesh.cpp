@@ -277,6 +277,24 @@ TEST(Load, YcbStlAndObjAgree) {
   }
 }
 
+TEST(Load, IsolatedAndInProcessReadersAgree) {
+  const std::string p = kShared + "/meshes/ycb/044_flat_screwdriver.obj";
+  gt::LoadOptions in_process;
+  in_process.isolate = false;
+  const gt::LoadedMesh a = gt::load_mesh(p);
+  const gt::LoadedMesh b = gt::load_mesh(p, in_process);
+  EXPECT_EQ(a.mesh.V, b.mesh.V);
+  EXPECT_EQ(a.mesh.F, b.mesh.F);
+  gt::LoadOptions hurried;
+  hurried.timeout = 1e-9;  // the deadline passes before the child can answer
+  try {
+    gt::load_mesh(p, hurried);
+    FAIL();
+  } catch (const gt::MeshError& e) {
+    EXPECT_NE(std::string(e.what()).find("did not finish"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Load, UnitsScaleTheMesh) {
   const std::string p = kShared + "/meshes/ycb/048_hammer.stl";
   gt::LoadedMesh m = gt::load_mesh(p);

@@ -28,7 +28,7 @@ double min_pair_distance(const Eigen::Matrix3Xd& P) {
 TEST(Sampling, IndependentOfThreadCount) {
   const gt::Mesh m = box(0.3, 0.1, 0.05);
   gt::SampleOptions o;
-  o.count = 20000;  // above the parallel threshold
+  o.count = 60000;  // above the parallel threshold (50000)
   o.seed = 7;
   const int saved = omp_get_max_threads();
   omp_set_num_threads(1);

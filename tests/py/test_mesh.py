@@ -227,6 +227,23 @@ def _write_bad(kind, d):
     elif kind == "degenerate":
         p = d / "degenerate.obj"
         p.write_text("v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n")
+    elif kind == "nan_obj":
+        p = d / "nan.obj"
+        p.write_text("v 0 0 0\nv 1 0 0\nv nan 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\nf 1 4 2\nf 2 4 3\n")
+    elif kind == "ply_without_end_header":  # made assimp 5.2 loop forever
+        p = d / "cut.ply"
+        p.write_bytes(b"ply\nformat ascii 1.0\nelement vertex 3\n" + bytes(range(1, 200)))
+    elif kind == "random_bytes_glb":
+        p = d / "noise.glb"
+        p.write_bytes(np.random.default_rng(0).integers(0, 256, 3000, np.uint8).tobytes())
+    elif kind in ("truncated_binary_ply", "truncated_off"):
+        # assimp 5.2 segfaults on the first and hits an assertion (abort) on the second.
+        ext = "ply" if kind == "truncated_binary_ply" else "off"
+        full = d / f"full.{ext}"
+        trimesh.load(YCB / "048_hammer.stl", force="mesh").export(full)
+        data = full.read_bytes()
+        p = d / f"cut.{ext}"
+        p.write_bytes(data[: int(len(data) * (0.5 if ext == "ply" else 0.8))])
     elif kind == "directory":
         p = d / "a_folder.stl"
         p.mkdir()
@@ -244,6 +261,11 @@ BAD = {
     "garbage_obj": "no triangles|cannot be read",
     "nan_vertices": "non-finite",
     "degenerate": "zero area",
+    "nan_obj": "non-finite",
+    "ply_without_end_header": "no 'end_header'",
+    "random_bytes_glb": "cannot be read",
+    "truncated_binary_ply": "crashed|cannot be read",
+    "truncated_off": "crashed|cannot be read",
     "directory": "directory",
     "unknown_format": "unknown mesh format",
     "missing": "no such file",
@@ -272,3 +294,23 @@ def test_bad_files_give_clear_errors_without_crashing(tmp_path, kind):
     assert str(path) in result["message"]
     import re
     assert re.search(BAD[kind], result["message"]), result["message"]
+
+
+def test_collada_unit_is_applied_by_the_reader(tmp_path):
+    # A DAE file declaring <unit meter="0.001"/> is converted to metres by assimp itself
+    # (5.2 and 5.4 alike), so no units= is needed; the up axis is ignored (file axes kept).
+    src = YCB / "048_hammer.stl"
+    ref = load_object(src, samples=0)
+    mesh = trimesh.load(src, force="mesh")
+    mesh.apply_scale(1000.0)
+    plain = tmp_path / "plain.dae"
+    mesh.export(plain)
+    text = plain.read_text()
+    assert "<up_axis>Y_UP</up_axis>" in text
+    declared = tmp_path / "declared.dae"
+    declared.write_text(text.replace(
+        "<up_axis>Y_UP</up_axis>", '<unit meter="0.001" name="millimetre"/><up_axis>Z_UP</up_axis>'))
+    obj = load_object(declared, samples=0)
+    assert obj.warnings == ()
+    assert obj.volume == pytest.approx(ref.volume, rel=1e-6)
+    assert np.abs(obj.frame_origin - ref.frame_origin).max() <= 1e-6 * ref.radius

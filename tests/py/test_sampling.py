@@ -59,7 +59,7 @@ def test_deterministic_for_a_seed():
 
 def test_independent_of_the_thread_count():
     code = ("import hashlib, sys, grasp_tool; o = grasp_tool.load_object(sys.argv[1], "
-            "samples=20000, seed=9); e = grasp_tool.load_object(sys.argv[1], samples=1500, "
+            "samples=60000, seed=9); e = grasp_tool.load_object(sys.argv[1], samples=1500, "
             "seed=9, even=True); print(hashlib.sha256(o.samples.points.tobytes() + "
             "e.samples.points.tobytes()).hexdigest())")
     digests = set()

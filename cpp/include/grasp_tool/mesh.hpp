@@ -43,6 +43,11 @@ struct LoadOptions {
   /// Unit of the file: "m", "cm", "mm", "in" (also "um", "ft"); empty means "not given".
   /// Neither given: metres.
   std::string units;
+  /// Read the file in a forked child process, so that a reader crash or hang on a corrupt
+  /// file becomes a MeshError instead of taking the caller down (POSIX; costs ~1-3 ms).
+  bool isolate = true;
+  /// Seconds the isolated reader may take before it is stopped (MeshError).
+  double timeout = 120.0;
 };
 
 /// Metres per `unit` ("m" 1, "cm" 0.01, "mm" 0.001, "in" 0.0254, "um" 1e-6, "ft" 0.3048);
@@ -82,7 +87,8 @@ struct LoadedMesh {
 /// whose .mtl is missing is fine), applying node transforms, then scales to metres and
 /// validates. A size over 3 m or under 5 mm across adds a warning naming the unit the file
 /// looks like. Throws MeshError naming `path` and the problem (missing, a directory, empty,
-/// unknown format, unreadable, no triangles, non-finite coordinates, zero area) and
+/// unknown format, unreadable, reader crashed or timed out, no triangles, non-finite
+/// coordinates, zero area) and
 /// std::invalid_argument for bad options.
 LoadedMesh load_mesh(const std::string& path, const LoadOptions& options = {});
 
