@@ -22,6 +22,9 @@ include(GNUInstallDirs)
 # The library: sources written out, one concept per file (DESIGN.md section 4).
 add_library(grasp_tool STATIC
   cpp/src/hull.cpp
+  cpp/src/hull_linalg.hpp
+  cpp/src/hull_quickhull.hpp
+  cpp/src/hull_workspace.hpp
   cpp/src/wrench_space.cpp
   cpp/src/quality.cpp
   cpp/src/jacobians.cpp

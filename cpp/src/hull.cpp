@@ -1,9 +1,343 @@
-// placeholder until the QuickHull lands
+// convex_hull(): input checks, tolerance, rank and initial simplex, the QuickHull build,
+// the extreme-vertex filter, rank-deficient input, and the result.
 #include "grasp_tool/hull.hpp"
+
+#include "hull_quickhull.hpp"
+#include "hull_workspace.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
 namespace grasp_tool {
-struct HullWorkspace::Impl {};
+
 HullWorkspace::HullWorkspace() : impl_(new Impl) {}
 HullWorkspace::~HullWorkspace() = default;
 HullWorkspace::HullWorkspace(HullWorkspace&&) noexcept = default;
 HullWorkspace& HullWorkspace::operator=(HullWorkspace&&) noexcept = default;
+
+namespace {
+
+using hull_detail::QuickHull;
+using Impl = HullWorkspace::Impl;
+
+struct Input {
+  const double* data;
+  Eigen::Index stride;  // between columns
+  int d;
+  int n;
+  const double* col(int i) const { return data + std::ptrdiff_t(i) * stride; }
+};
+
+void check_input(const Eigen::Ref<const Eigen::MatrixXd>& points, const HullOptions& options) {
+  const auto d = points.rows(), n = points.cols();
+  if (d < 2 || d > hull_detail::kMaxHullDim)
+    throw std::invalid_argument("convex_hull: points must be d x N with d = 2..8 (one point per column), got " +
+                                std::to_string(d) + " x " + std::to_string(n));
+  if (n == 0)
+    throw std::invalid_argument("convex_hull: no points (points is " + std::to_string(d) + " x 0)");
+  if (!(options.relative_tolerance >= 0.0) || !std::isfinite(options.relative_tolerance))
+    throw std::invalid_argument("convex_hull: relative_tolerance must be finite and >= 0, got " +
+                                std::to_string(options.relative_tolerance));
+  for (Eigen::Index j = 0; j < n; ++j)
+    for (Eigen::Index i = 0; i < d; ++i)
+      if (!std::isfinite(points(i, j)))
+        throw std::invalid_argument("convex_hull: points column " + std::to_string(j) + " (row " +
+                                    std::to_string(i) + ") is " +
+                                    (std::isnan(points(i, j)) ? "NaN" : "infinite") +
+                                    "; every coordinate must be finite");
+}
+
+/// Greedy initial simplex over w.ids: the two extremes along the axis of largest extent, then
+/// repeatedly the point furthest from the affine hull of those chosen. Stops when no point is
+/// further than tol: the number of steps is the rank of the affine hull. Fills w.simplex
+/// (rank + 1 ids) and the first `rank` columns of w.basis (orthonormal, d x d column-major).
+int select_simplex(Impl& w, const Input& in, double tol) {
+  const int d = in.d;
+  w.simplex.clear();
+  w.basis.resize(std::size_t(d) * d);
+  int i0 = w.ids[0], i1 = w.ids[0];
+  double extent = -1.0;
+  for (int a = 0; a < d; ++a) {
+    int lo = w.ids[0], hi = w.ids[0];
+    for (int q : w.ids) {
+      if (in.col(q)[a] < in.col(lo)[a]) lo = q;
+      if (in.col(q)[a] > in.col(hi)[a]) hi = q;
+    }
+    const double e = in.col(hi)[a] - in.col(lo)[a];
+    if (e > extent) {
+      extent = e;
+      i0 = lo;
+      i1 = hi;
+    }
+  }
+  w.simplex.push_back(i0);
+  if (!(extent > tol)) return 0;
+  double r[hull_detail::kMaxHullDim];
+  auto residual = [&](int q, int k) {
+    for (int j = 0; j < d; ++j) r[j] = in.col(q)[j] - in.col(i0)[j];
+    for (int pass = 0; pass < 2; ++pass)  // twice: Gram-Schmidt loses orthogonality once
+      for (int c = 0; c < k; ++c) {
+        const double* b = &w.basis[std::size_t(c) * d];
+        double s = 0.0;
+        for (int j = 0; j < d; ++j) s += r[j] * b[j];
+        for (int j = 0; j < d; ++j) r[j] -= s * b[j];
+      }
+    double n2 = 0.0;
+    for (int j = 0; j < d; ++j) n2 += r[j] * r[j];
+    return std::sqrt(n2);
+  };
+  int next = i1;
+  for (int k = 0; k < d; ++k) {
+    if (k > 0) {
+      next = -1;
+      double best = tol;
+      for (int q : w.ids) {
+        const double dist = residual(q, k);
+        if (dist > best) {
+          best = dist;
+          next = q;
+        }
+      }
+      if (next < 0) return k;
+    }
+    const double len = residual(next, k);
+    if (!(len > tol)) return k;
+    for (int j = 0; j < d; ++j) w.basis[std::size_t(k) * d + j] = r[j] / len;
+    w.simplex.push_back(next);
+  }
+  return d;
+}
+
+void reset_ids(Impl& w, int n) {
+  w.ids.resize(n);
+  for (int i = 0; i < n; ++i) w.ids[i] = i;
+}
+
+/// Marks the hull vertices whose incident facet normals span R^d (true vertices of the
+/// polytope). A vertex of the simplicial complex whose normals span less (up to
+/// angle_tol) lies inside a face: a point on a facet or edge that an earlier, smaller hull
+/// made a vertex. Sets w.flag[q] to 1 for extreme vertices, 0 for the others, -1 for
+/// non-vertices; returns whether every vertex is extreme.
+template <int D>
+bool mark_extreme(Impl& w, const QuickHull<D>& qh, const Input& in, double angle_tol) {
+  const int d = in.d;
+  for (int i = 0; i < in.n; ++i) w.flag[i] = -1;
+  int nv = 0;
+  for (int f = 0; f < qh.pool_size(); ++f) {
+    if (!qh.alive(f)) continue;
+    for (int j = 0; j < d; ++j) {
+      int& s = w.flag[w.verts[f * d + j]];
+      if (s < 0) s = nv++;
+    }
+  }
+  w.vrank.assign(nv, 0);
+  if (w.vbasis.size() < std::size_t(nv) * d * d) w.vbasis.resize(std::size_t(nv) * d * d);
+  int full = 0;
+  for (int f = 0; f < qh.pool_size() && full < nv; ++f) {
+    if (!qh.alive(f)) continue;
+    const auto a = qh.normal(f);
+    for (int j = 0; j < d; ++j) {
+      const int s = w.flag[w.verts[f * d + j]];
+      int& k = w.vrank[s];
+      if (k == d) continue;
+      double* B = &w.vbasis[std::size_t(s) * d * d];
+      double x[hull_detail::kMaxHullDim];
+      for (int i = 0; i < d; ++i) x[i] = a(i);
+      for (int pass = 0; pass < 2; ++pass)
+        for (int c = 0; c < k; ++c) {
+          double t = 0.0;
+          for (int i = 0; i < d; ++i) t += x[i] * B[c * d + i];
+          for (int i = 0; i < d; ++i) x[i] -= t * B[c * d + i];
+        }
+      double n2 = 0.0;
+      for (int i = 0; i < d; ++i) n2 += x[i] * x[i];
+      const double len = std::sqrt(n2);
+      if (len > angle_tol) {
+        for (int i = 0; i < d; ++i) B[k * d + i] = x[i] / len;
+        if (++k == d) ++full;
+      }
+    }
+  }
+  bool all = true;
+  for (int i = 0; i < in.n; ++i) {
+    if (w.flag[i] < 0) continue;
+    const bool ext = w.vrank[w.flag[i]] == d;
+    all = all && ext;
+    w.flag[i] = ext ? 1 : 0;
+  }
+  return all;
+}
+
+template <int D>
+bool contains_all(const QuickHull<D>& qh, const Input& in, double tol) {
+  for (int f = 0; f < qh.pool_size(); ++f) {
+    if (!qh.alive(f)) continue;
+    for (int q = 0; q < in.n; ++q)
+      if (qh.distance(f, q) > tol) return false;
+  }
+  return true;
+}
+
+template <int D>
+void write_result(Impl& w, const QuickHull<D>& qh, const Input& in, const HullOptions& options,
+                  HullResult& res) {
+  const int d = in.d;
+  if (w.out_index.size() < std::size_t(qh.pool_size())) w.out_index.resize(qh.pool_size());
+  int nf = 0;
+  for (int f = 0; f < qh.pool_size(); ++f) w.out_index[f] = qh.alive(f) ? nf++ : -1;
+  res.facets.resize(std::size_t(nf) * d);
+  res.normals.resize(std::size_t(nf) * d);
+  res.offsets.resize(nf);
+  res.neighbors.resize(options.compute_neighbors ? std::size_t(nf) * d : 0);
+  for (int i = 0; i < in.n; ++i) w.flag[i] = 0;
+  double vol = 0.0;
+  for (int f = 0; f < qh.pool_size(); ++f) {
+    const int o = w.out_index[f];
+    if (o < 0) continue;
+    for (int j = 0; j < d; ++j) {
+      const int v = w.verts[f * d + j];
+      res.facets[std::size_t(o) * d + j] = v;
+      w.flag[v] = 1;
+      res.normals[std::size_t(o) * d + j] = w.normal[std::size_t(f) * d + j];
+      if (options.compute_neighbors) res.neighbors[std::size_t(o) * d + j] = w.out_index[w.nb[f * d + j]];
+    }
+    res.offsets[o] = w.offset[f];
+    if (options.compute_volume) vol += qh.cone_volume(f);
+  }
+  res.vertices.clear();
+  for (int i = 0; i < in.n; ++i)
+    if (w.flag[i]) res.vertices.push_back(i);
+  if (options.compute_volume) {
+    double fact = 1.0;
+    for (int k = 2; k <= d; ++k) fact *= k;
+    res.volume = vol / fact;
+  }
+}
+
+template <int D>
+void hull_full_rank(Impl& w, const Input& in, double tol, const HullOptions& options, HullResult& res) {
+  QuickHull<D> qh(w, in.data, in.stride, in.d, in.n, tol);
+  qh.build();
+  const double angle_tol = 10.0 * options.relative_tolerance;
+  if (!mark_extreme(w, qh, in, angle_tol)) {
+    // Points inside faces became vertices of an intermediate hull. Rebuild from the extreme
+    // vertices only; keep that hull if it still contains every point within tol.
+    w.ids.clear();
+    for (int i = 0; i < in.n; ++i)
+      if (w.flag[i] == 1) w.ids.push_back(i);
+    bool ok = static_cast<int>(w.ids.size()) > in.d && select_simplex(w, in, tol) == in.d;
+    if (ok) {
+      qh.build();
+      ok = contains_all(qh, in, tol);
+    }
+    if (!ok) {
+      reset_ids(w, in.n);
+      select_simplex(w, in, tol);
+      qh.build();
+    }
+  }
+  write_result(w, qh, in, options, res);
+}
+
+void hull_with_tolerance(const Eigen::Ref<const Eigen::MatrixXd>& points, double tol,
+                         const HullOptions& options, HullWorkspace& ws, HullResult& res);
+
+/// Rank < d: vertices of the hull within the affine hull (in its own coordinates), no facets.
+void hull_low_rank(Impl& w, const Input& in, int rank, double tol, const HullOptions& options,
+                   HullResult& res) {
+  const int d = in.d;
+  res.facets.clear();
+  res.normals.clear();
+  res.offsets.clear();
+  res.neighbors.clear();
+  res.vertices.clear();
+  res.volume = 0.0;
+  const double* o = in.col(0);
+  if (rank == 0) {
+    res.vertices.push_back(0);
+    return;
+  }
+  if (rank == 1) {
+    const double* u = &w.basis[0];
+    int lo = 0, hi = 0;
+    double tlo = 0.0, thi = 0.0;
+    for (int q = 0; q < in.n; ++q) {
+      double t = 0.0;
+      for (int j = 0; j < d; ++j) t += u[j] * (in.col(q)[j] - o[j]);
+      if (t < tlo) {
+        tlo = t;
+        lo = q;
+      }
+      if (t > thi) {
+        thi = t;
+        hi = q;
+      }
+    }
+    res.vertices.push_back(std::min(lo, hi));
+    res.vertices.push_back(std::max(lo, hi));
+    return;
+  }
+  w.projected.resize(rank, in.n);
+  for (int q = 0; q < in.n; ++q)
+    for (int c = 0; c < rank; ++c) {
+      double t = 0.0;
+      for (int j = 0; j < d; ++j) t += w.basis[std::size_t(c) * d + j] * (in.col(q)[j] - o[j]);
+      w.projected(c, q) = t;
+    }
+  if (!w.sub) w.sub = std::make_unique<HullWorkspace>();
+  if (!w.sub_result) w.sub_result = std::make_unique<HullResult>();
+  HullOptions sub_options = options;
+  sub_options.compute_volume = false;
+  sub_options.compute_neighbors = false;
+  hull_with_tolerance(w.projected, tol, sub_options, *w.sub, *w.sub_result);
+  res.vertices = w.sub_result->vertices;
+}
+
+void hull_with_tolerance(const Eigen::Ref<const Eigen::MatrixXd>& points, double tol,
+                         const HullOptions& options, HullWorkspace& ws, HullResult& res) {
+  Impl& w = ws.impl();
+  const Input in{points.data(), points.outerStride(), static_cast<int>(points.rows()),
+                 static_cast<int>(points.cols())};
+  res.dim = in.d;
+  res.num_points = in.n;
+  res.tolerance = tol;
+  res.volume = 0.0;
+  if (static_cast<int>(w.flag.size()) < in.n) w.flag.resize(in.n);
+  reset_ids(w, in.n);
+  const int rank = select_simplex(w, in, tol);
+  res.rank = rank;
+  res.affine_origin = points.col(0);
+  if (rank < in.d) {
+    res.affine_basis.resize(in.d, rank);
+    for (int c = 0; c < rank; ++c)
+      for (int j = 0; j < in.d; ++j) res.affine_basis(j, c) = w.basis[std::size_t(c) * in.d + j];
+    hull_low_rank(w, in, rank, tol, options, res);
+    return;
+  }
+  res.affine_basis.setIdentity(in.d, in.d);
+  if (in.d == 6 && !options.force_general_path)
+    hull_full_rank<6>(w, in, tol, options, res);
+  else if (in.d == 3 && !options.force_general_path)
+    hull_full_rank<3>(w, in, tol, options, res);
+  else
+    hull_full_rank<Eigen::Dynamic>(w, in, tol, options, res);
+}
+
+}  // namespace
+
+void convex_hull(const Eigen::Ref<const Eigen::MatrixXd>& points, const HullOptions& options,
+                 HullWorkspace& ws, HullResult& result) {
+  check_input(points, options);
+  const double scale = points.cwiseAbs().maxCoeff();
+  hull_with_tolerance(points, options.relative_tolerance * scale, options, ws, result);
+}
+
+HullResult convex_hull(const Eigen::Ref<const Eigen::MatrixXd>& points, const HullOptions& options) {
+  HullWorkspace ws;
+  HullResult result;
+  convex_hull(points, options, ws, result);
+  return result;
+}
+
 }  // namespace grasp_tool

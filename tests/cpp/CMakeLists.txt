@@ -11,6 +11,9 @@ endfunction()
 
 # Hull (issue 2). The CGAL comparison lives in its own translation unit: CGAL compiles slowly.
 grasp_tool_add_test(test_hull test_hull.cpp)
+find_package(CGAL REQUIRED)
+grasp_tool_add_test(test_hull_cgal test_hull_cgal.cpp)
+target_link_libraries(test_hull_cgal PRIVATE CGAL::CGAL)
 
 # Grasp analysis (issue 3)
 grasp_tool_add_test(test_wrench_space test_wrench_space.cpp)

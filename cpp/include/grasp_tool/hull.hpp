@@ -16,15 +16,32 @@
 namespace grasp_tool {
 
 /// Options of convex_hull().
+///
+/// Tolerance (docs/hull.md): with `tol = relative_tolerance * scale`, scale the largest
+/// absolute coordinate of the input,
+/// - the rank of the affine hull counts the points further than `tol` from the flat through
+///   those chosen before (greedy, as for the initial simplex), so a set within `tol` of a
+///   k-flat has rank k;
+/// - a point joins a facet's outside set only when it is more than `tol` above it, so points
+///   within `tol` of the hull (on facets, duplicates, 1e-12 jitter) are inside;
+/// - a vertex of the simplicial hull whose incident facet normals do not span R^d (up to
+///   `10 * relative_tolerance`) lies inside a face; such points are dropped and the hull
+///   rebuilt from the extreme vertices, so a cube grid gives its 8 corners.
+/// Every input point then satisfies `a . x <= b + tol` for every facet.
 struct HullOptions {
   /// Tolerance relative to the point set's scale: a point is "above" a facet when its
   /// distance exceeds `relative_tolerance * scale`, where scale is the largest absolute
   /// coordinate of the input (so translating or scaling the input scales the tolerance).
+  /// Must be finite and >= 0.
   double relative_tolerance = 1e-10;
   /// Compute the facet neighbour table (HullResult::neighbors).
   bool compute_neighbors = true;
-  /// Compute the d-volume of the hull (HullResult::volume).
+  /// Compute the d-volume of the hull (HullResult::volume). Costs one d x d determinant per
+  /// facet, a sizeable share of a small 6-D hull: switch it off when not needed.
   bool compute_volume = true;
+  /// Use the dimension-generic code even for d = 3 and d = 6, which have fixed-size paths
+  /// (for testing one against the other).
+  bool force_general_path = false;
 };
 
 /// Result of convex_hull(). Stored in std::vector so a reused result allocates nothing
