@@ -54,7 +54,8 @@ def machine():
         pass
     return (f"{cpu}, {os.cpu_count()} logical CPUs, {platform.system()} {platform.release()}, "
             f"Python {platform.python_version()}, numpy {np.__version__}, "
-            f"trimesh {trimesh.__version__}, grasp_tool {grasp_tool.__version__}")
+            f"trimesh {trimesh.__version__}, grasp_tool {grasp_tool.__version__}; "
+            f"load average {os.getloadavg()[0]:.1f} at the start (a shared machine)")
 
 
 def main(argv=None):
@@ -102,7 +103,9 @@ def main(argv=None):
         "grasp_tool's figure includes reading the file, welding, validation (winding, boundary, "
         "degenerate and duplicate faces), exact mass properties and the samples with inward "
         "normals; trimesh's load merges vertices, and its mass properties are lazy, so the "
-        "second trimesh row adds them for a like-for-like comparison.",
+        "second trimesh row adds them for a like-for-like comparison. The OBJ is read by "
+        "assimp in a forked child process (crash isolation, docs/objects.md); a well-formed "
+        "binary STL is read in-process.",
         END,
     ]
     table = "\n".join(lines)

@@ -4,6 +4,8 @@
 // that a crash or hang on a corrupt file becomes a MeshError.
 #include "grasp_tool/mesh.hpp"
 
+#include "mesh_weld.hpp"
+
 #include <assimp/Importer.hpp>
 #include <assimp/config.h>
 #include <assimp/postprocess.h>
@@ -12,6 +14,7 @@
 #include <Eigen/Core>
 #include <Eigen/LU>
 
+#include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -92,21 +95,25 @@ void collect(const aiScene& scene, const aiNode& node, const Eigen::Matrix4d& pa
 }
 
 // A binary STL is an 80-byte header, a triangle count n and 50 bytes per triangle. assimp
-// says only "failed to determine STL storage representation" for a short one.
-void check_binary_stl_size(const std::string& path, std::uintmax_t size) {
+// says only "failed to determine STL storage representation" for a short one. Returns true
+// when the file is a binary STL whose size matches its count exactly: assimp then reads it
+// as binary with fixed-size records and bounded reads, which is safe to do in-process.
+bool check_binary_stl_size(const std::string& path, std::uintmax_t size) {
   std::ifstream in(path, std::ios::binary);
   char head[84] = {};
   in.read(head, sizeof head);
-  if (std::string(head, std::min<std::streamsize>(in.gcount(), 5)) == "solid") return;  // ASCII
-  if (size < 84) fail(path, "truncated binary STL: " + std::to_string(size) +
-                                " bytes, shorter than the 84-byte header");
   std::uint32_t n = 0;
   std::memcpy(&n, head + 80, 4);  // little-endian, as the format says (and x86/ARM are)
   const std::uintmax_t need = 84 + 50 * static_cast<std::uintmax_t>(n);
+  if (size >= 84 && size == need) return true;
+  if (std::string(head, std::min<std::streamsize>(in.gcount(), 5)) == "solid") return false;
+  if (size < 84) fail(path, "truncated binary STL: " + std::to_string(size) +
+                                " bytes, shorter than the 84-byte header");
   if (size < need)
     fail(path, "truncated binary STL: the header declares " + std::to_string(n) +
                    " triangles (" + std::to_string(need) + " bytes) but the file has " +
                    std::to_string(size) + " bytes");
+  return false;
 }
 
 // assimp 5.2's PLY reader loops forever on a header without "end_header" (found by feeding
@@ -185,8 +192,10 @@ bool write_all(int fd, const void* data, std::size_t n) {
   std::uint8_t status = 1;
   std::string message;
   Mesh mesh;
+  std::int64_t welded = 0;
   try {
     mesh = read_scene(path, ext);
+    welded = detail::weld_vertices(mesh);  // a third of the data to send for STL
     status = 0;
   } catch (const std::exception& e) {
     message = e.what();
@@ -196,7 +205,8 @@ bool write_all(int fd, const void* data, std::size_t n) {
   bool ok = write_all(fd, &status, 1);
   if (status == 0) {
     const std::int64_t nv = mesh.V.cols(), nf = mesh.F.cols();
-    ok = ok && write_all(fd, &nv, sizeof nv) && write_all(fd, &nf, sizeof nf) &&
+    ok = ok && write_all(fd, &welded, sizeof welded) && write_all(fd, &nv, sizeof nv) &&
+         write_all(fd, &nf, sizeof nf) &&
          write_all(fd, mesh.V.data(), sizeof(double) * 3 * nv) &&
          write_all(fd, mesh.F.data(), sizeof(int) * 3 * nf);
   } else {
@@ -206,14 +216,25 @@ bool write_all(int fd, const void* data, std::size_t n) {
   ::_exit(ok ? 0 : 3);
 }
 
-Mesh read_isolated(const std::string& path, const std::string& ext, double timeout) {
+// The scene read in this process, welded; `welded` gets the number of merged vertices.
+Mesh read_welded(const std::string& path, const std::string& ext, int& welded) {
+  Mesh mesh = read_scene(path, ext);
+  welded = detail::weld_vertices(mesh);
+  return mesh;
+}
+
+Mesh read_isolated(const std::string& path, const std::string& ext, double timeout,
+                   int& welded) {
   int fds[2];
-  if (::pipe(fds) != 0) return read_scene(path, ext);  // no isolation possible: read here
+  if (::pipe(fds) != 0) return read_welded(path, ext, welded);  // no isolation possible
+#ifdef F_SETPIPE_SZ
+  ::fcntl(fds[0], F_SETPIPE_SZ, 1 << 20);  // fewer wake-ups for a large reply
+#endif
   const pid_t pid = ::fork();
   if (pid < 0) {
     ::close(fds[0]);
     ::close(fds[1]);
-    return read_scene(path, ext);
+    return read_welded(path, ext, welded);
   }
   if (pid == 0) {
     ::close(fds[0]);
@@ -273,7 +294,9 @@ Mesh read_isolated(const std::string& path, const std::string& ext, double timeo
     take(message.data(), n);
     throw MeshError(message);
   }
-  std::int64_t nv = 0, nf = 0;
+  std::int64_t nv = 0, nf = 0, merged = 0;
+  take(&merged, sizeof merged);
+  welded = static_cast<int>(merged);
   take(&nv, sizeof nv);
   take(&nf, sizeof nf);
   if (nv < 0 || nf < 0 || static_cast<std::uint64_t>(nv) > buf.size() ||
@@ -324,7 +347,7 @@ LoadedMesh load_mesh(const std::string& path, const LoadOptions& options) {
 
   std::string ext = p.extension().string();
   for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
-  if (ext == ".stl") check_binary_stl_size(path, size);
+  const bool trusted = ext == ".stl" && check_binary_stl_size(path, size);
   if (ext == ".ply") check_ply_header(path, size);
 
   if (ext.empty()) fail(path, "has no file extension, so its format is unknown");
@@ -337,8 +360,9 @@ LoadedMesh load_mesh(const std::string& path, const LoadOptions& options) {
   if (!(options.timeout > 0.0))
     throw std::invalid_argument("load_mesh: timeout must be > 0 s, got " +
                                 std::to_string(options.timeout));
-  result.mesh =
-      options.isolate ? read_isolated(path, ext, options.timeout) : read_scene(path, ext);
+  int welded = 0;
+  result.mesh = options.isolate && !trusted ? read_isolated(path, ext, options.timeout, welded)
+                                            : read_welded(path, ext, welded);
 
   if (!result.mesh.V.allFinite()) {
     long bad = 0;
@@ -348,6 +372,7 @@ LoadedMesh load_mesh(const std::string& path, const LoadOptions& options) {
   }
   result.mesh.V *= result.scale;
   result.report = validate_mesh(result.mesh, path);
+  result.report.welded_vertices += welded;
   check_size(result.mesh, result.scale, result.report.warnings);
   return result;
 }

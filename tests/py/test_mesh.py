@@ -314,3 +314,61 @@ def test_collada_unit_is_applied_by_the_reader(tmp_path):
     assert obj.warnings == ()
     assert obj.volume == pytest.approx(ref.volume, rel=1e-6)
     assert np.abs(obj.frame_origin - ref.frame_origin).max() <= 1e-6 * ref.radius
+
+
+def _write_3mf(path, mesh):
+    """A minimal 3MF package (zip of XML) written by hand: trimesh needs networkx for it."""
+    import zipfile
+
+    verts = "".join(f'<vertex x="{float(x)!r}" y="{float(y)!r}" z="{float(z)!r}"/>'
+                    for x, y, z in mesh.vertices)
+    tris = "".join(f'<triangle v1="{a}" v2="{b}" v3="{c}"/>' for a, b, c in mesh.faces)
+    model = ('<?xml version="1.0" encoding="UTF-8"?>\n<model unit="millimeter" xml:lang="en-US" '
+             'xmlns="http://schemas.microsoft.com/3dmanufacturing/core/2015/02"><resources>'
+             f'<object id="1" type="model"><mesh><vertices>{verts}</vertices><triangles>{tris}'
+             '</triangles></mesh></object></resources><build><item objectid="1"/></build></model>')
+    types = ('<?xml version="1.0" encoding="UTF-8"?>\n<Types xmlns="http://schemas.openxmlformats.org'
+             '/package/2006/content-types"><Default Extension="rels" ContentType="application/'
+             'vnd.openxmlformats-package.relationships+xml"/><Default Extension="model" ContentType'
+             '="application/vnd.ms-package.3dmanufacturing-3dmodel+xml"/></Types>')
+    rels = ('<?xml version="1.0" encoding="UTF-8"?>\n<Relationships xmlns="http://schemas.'
+            'openxmlformats.org/package/2006/relationships"><Relationship Target="/3D/3dmodel.'
+            'model" Id="rel0" Type="http://schemas.microsoft.com/3dmanufacturing/2013/01/3dmodel"'
+            '/></Relationships>')
+    with zipfile.ZipFile(path, "w") as z:
+        z.writestr("[Content_Types].xml", types)
+        z.writestr("_rels/.rels", rels)
+        z.writestr("3D/3dmodel.model", model)
+
+
+def test_3mf(tmp_path):
+    box = trimesh.creation.box(extents=(40.0, 30.0, 20.0))  # millimetres
+    box.apply_translation((5.0, 6.0, 7.0))
+    path = tmp_path / "box.3mf"
+    _write_3mf(path, box)
+    obj = load_object(path, units="mm", samples=10)
+    assert obj.is_closed and obj.warnings == ()
+    assert obj.volume == pytest.approx(0.04 * 0.03 * 0.02, rel=1e-9)
+    np.testing.assert_allclose(obj.frame_origin, [0.005, 0.006, 0.007], atol=1e-12)
+    # Inertia of a 40 x 30 x 20 mm box at the default density.
+    m = 1000.0 * 0.04 * 0.03 * 0.02
+    np.testing.assert_allclose(np.diag(obj.inertia),
+                               m / 12 * np.array([0.03**2 + 0.02**2, 0.04**2 + 0.02**2,
+                                                  0.04**2 + 0.03**2]), rtol=1e-9)
+
+
+@pytest.mark.parametrize("encoding", ["ascii_stl", "ascii_ply"])
+def test_ascii_variants(tmp_path, encoding):
+    src = YCB / "043_phillips_screwdriver.stl"
+    ref = load_object(src, samples=0)
+    mesh = trimesh.load(src, force="mesh")
+    if encoding == "ascii_stl":
+        out = tmp_path / "s.stl"
+        mesh.export(out, file_type="stl_ascii")
+    else:
+        out = tmp_path / "s.ply"
+        mesh.export(out, encoding="ascii")
+    assert out.read_bytes()[:5] in (b"solid", b"ply\nf")
+    obj = load_object(out, samples=0)
+    assert obj.is_closed and len(obj.faces) == 16384
+    assert obj.volume == pytest.approx(ref.volume, rel=1e-6)

@@ -44,7 +44,9 @@ struct LoadOptions {
   /// Neither given: metres.
   std::string units;
   /// Read the file in a forked child process, so that a reader crash or hang on a corrupt
-  /// file becomes a MeshError instead of taking the caller down (POSIX; costs ~1-3 ms).
+  /// file becomes a MeshError instead of taking the caller down (POSIX; costs a few ms).
+  /// A binary STL whose size matches its triangle count is always read in-process: its
+  /// fixed-size records cannot make the reader overrun.
   bool isolate = true;
   /// Seconds the isolated reader may take before it is stopped (MeshError).
   double timeout = 120.0;
