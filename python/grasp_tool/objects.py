@@ -74,7 +74,8 @@ class GraspObject:
         frame_origin: (3,) the centre of mass in the file's coordinates, metres.
         inertia: (3, 3) inertia tensor about the centre of mass, kg m^2, object axes.
         radius: max |v - c| over the vertices, metres: the default torque scale.
-        samples: :class:`SurfaceSamples` with inward normals.
+        samples: :class:`SurfaceSamples` with inward normals (for an open mesh, "inward" is
+            the side its validated winding makes the inside).
         scale: metres per file unit that was applied.
         units: the unit applied ("m", "mm", ...; "" when a bare scale was given).
         sha256: hex digest of the file's bytes; for built-ins and arrays, of the generated
@@ -188,7 +189,9 @@ def load_object(
         path_or_name: a path (``str`` or ``pathlib.Path``) to any format assimp reads (OBJ,
             STL, PLY, OFF, glTF/GLB, DAE, 3MF, ...); a built-in name (see
             :func:`builtin_objects`), used when no file of that name exists; or any object
-            with ``vertices`` (n, 3) and ``faces`` (m, 3) such as a ``trimesh.Trimesh``.
+            with ``vertices`` (n, 3) and ``faces`` (m, 3) such as a ``trimesh.Trimesh`` (a
+            ``trimesh.Scene`` is merged with its transforms first). Files are read by assimp
+            in a child process, so a corrupt file raises MeshError instead of crashing.
         scale: metres per file unit (e.g. 0.001 for millimetres). At most one of scale/units.
         units: the file's unit: "m" (default), "cm", "mm", "in", "um", "ft". A size over 3 m
             or under 5 mm across adds a warning naming the unit the file looks like.
@@ -224,6 +227,9 @@ def load_object(
     mass_f = _positive_or_zero(mass, "mass")
     common = dict(samples=int(samples), seed=int(seed), density=dens, mass=mass_f, even=bool(even))
 
+    if (not hasattr(path_or_name, "vertices") and hasattr(path_or_name, "geometry")
+            and hasattr(path_or_name, "to_mesh")):  # a trimesh.Scene: node transforms applied
+        path_or_name = path_or_name.to_mesh()
     if hasattr(path_or_name, "vertices") and hasattr(path_or_name, "faces"):
         name = "<arrays>"
         meta = getattr(path_or_name, "metadata", None)

@@ -58,14 +58,19 @@ def test_stl_and_obj_give_the_same_closed_object(stem):
     assert rel(obj.inertia, stl.inertia) <= 1e-6
 
 
-@pytest.mark.parametrize("ext", ["ply", "off", "glb", "dae"])
+@pytest.mark.parametrize("ext", ["ply", "off", "glb", "dae", "gltf"])
 def test_format_round_trip_in_millimetres(tmp_path, ext):
     src = YCB / "048_hammer.stl"
     ref = load_object(src, samples=0)
     mesh = trimesh.load(src, force="mesh")
     mesh.apply_scale(1000.0)
     out = tmp_path / f"hammer_mm.{ext}"
-    mesh.export(out)
+    if ext == "gltf":  # JSON plus separate .bin buffers
+        for name, data in mesh.export(file_type="gltf").items():
+            (tmp_path / name).write_bytes(data)
+        out = tmp_path / "model.gltf"
+    else:
+        mesh.export(out)
     obj = load_object(out, units="mm", samples=0)
     assert obj.is_closed, obj.warnings
     assert obj.warnings == ()
@@ -96,6 +101,9 @@ def test_scene_with_node_transforms_is_merged(tmp_path):
     assert obj.volume == pytest.approx(ref.volume, rel=1e-6)
     assert np.abs(obj.frame_origin - ref.center_mass).max() <= 1e-6
     assert rel(obj.inertia, ref.moment_inertia) <= 1e-6
+    from_scene = load_object(scene, samples=0)
+    assert from_scene.volume == pytest.approx(obj.volume, rel=1e-6)
+    assert np.abs(from_scene.frame_origin - obj.frame_origin).max() <= 1e-6
 
 
 def test_trimesh_and_path_inputs_agree():
@@ -244,6 +252,10 @@ def _write_bad(kind, d):
         data = full.read_bytes()
         p = d / f"cut.{ext}"
         p.write_bytes(data[: int(len(data) * (0.5 if ext == "ply" else 0.8))])
+    elif kind == "points_only":
+        p = d / "points.ply"
+        p.write_text("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+                     "property float y\nproperty float z\nend_header\n0 0 0\n1 0 0\n0 1 0\n")
     elif kind == "directory":
         p = d / "a_folder.stl"
         p.mkdir()
@@ -266,6 +278,7 @@ BAD = {
     "random_bytes_glb": "cannot be read",
     "truncated_binary_ply": "crashed|cannot be read",
     "truncated_off": "crashed|cannot be read",
+    "points_only": "no triangles|cannot be read",
     "directory": "directory",
     "unknown_format": "unknown mesh format",
     "missing": "no such file",
