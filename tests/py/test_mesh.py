@@ -385,3 +385,17 @@ def test_ascii_variants(tmp_path, encoding):
     obj = load_object(out, samples=0)
     assert obj.is_closed and len(obj.faces) == 16384
     assert obj.volume == pytest.approx(ref.volume, rel=1e-6)
+
+
+def test_concurrent_loads_from_threads():
+    # Readers run in forked children while other threads hold the GIL released: the results
+    # must be the same as sequential ones.
+    from concurrent.futures import ThreadPoolExecutor
+
+    paths = [YCB / f"{stem}.obj" for stem in STEMS] * 2
+    ref = {p: load_object(p, samples=50).samples.points for p in paths[:3]}
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        got = list(pool.map(lambda p: (p, load_object(p, samples=50)), paths))
+    for p, obj in got:
+        assert obj.is_closed
+        np.testing.assert_array_equal(obj.samples.points, ref[p])
