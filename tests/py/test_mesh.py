@@ -399,3 +399,26 @@ def test_concurrent_loads_from_threads():
     for p, obj in got:
         assert obj.is_closed
         np.testing.assert_array_equal(obj.samples.points, ref[p])
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_rigid_motion_moves_mass_properties_with_it(seed):
+    # Volume and radius are invariant, the centre moves with the mesh, the inertia rotates
+    # (R I R^T) and the object-frame samples rotate: no hidden frame or axis assumption.
+    src = trimesh.load(YCB / "044_flat_screwdriver.stl", force="mesh")
+    base = load_object(src, samples=200, seed=4)
+    rng = np.random.default_rng(seed)
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    R = q * np.sign(np.linalg.det(q))  # a proper rotation
+    t = rng.normal(size=3)
+    moved = load_object(trimesh.Trimesh(src.vertices @ R.T + t, src.faces, process=False),
+                        samples=200, seed=4)
+    assert moved.volume == pytest.approx(base.volume, rel=1e-9)
+    assert moved.radius == pytest.approx(base.radius, rel=1e-9)
+    np.testing.assert_allclose(moved.frame_origin, R @ base.frame_origin + t, atol=1e-9)
+    np.testing.assert_allclose(moved.inertia, R @ base.inertia @ R.T,
+                               atol=1e-9 * np.abs(base.inertia).max())
+    # Same seed, same faces: the samples are the rotated samples (up to rounding).
+    np.testing.assert_array_equal(moved.samples.faces, base.samples.faces)
+    np.testing.assert_allclose(moved.samples.points, base.samples.points @ R.T, atol=1e-9)
+    np.testing.assert_allclose(moved.samples.normals, base.samples.normals @ R.T, atol=1e-9)

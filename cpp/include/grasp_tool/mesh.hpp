@@ -59,7 +59,7 @@ double unit_scale(const std::string& unit);
 /// What validation found and fixed. Counts refer to the input of validate_mesh().
 struct MeshReport {
   bool closed = false;          ///< every edge has exactly two faces, consistently wound
-  int welded_vertices = 0;      ///< vertices merged because they share a position
+  int welded_vertices = 0;      ///< vertices removed: merged (same position) or unreferenced
   int degenerate_faces = 0;     ///< zero-area faces removed
   int duplicate_faces = 0;      ///< faces with the same three vertices as another, removed
   int flipped_faces = 0;        ///< faces re-wound to agree with their neighbours
