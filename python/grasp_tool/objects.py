@@ -38,7 +38,7 @@ def _frozen(a: np.ndarray) -> np.ndarray:
     return a
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # arrays: compare fields explicitly
 class SurfaceSamples:
     """Points on the surface with inward unit normals, in the object frame.
 
@@ -56,7 +56,7 @@ class SurfaceSamples:
         return len(self.points)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class GraspObject:
     """A loaded object, everything in the object frame (origin at the centre of mass).
 
