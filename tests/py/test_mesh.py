@@ -422,3 +422,18 @@ def test_rigid_motion_moves_mass_properties_with_it(seed):
     np.testing.assert_array_equal(moved.samples.faces, base.samples.faces)
     np.testing.assert_allclose(moved.samples.points, base.samples.points @ R.T, atol=1e-9)
     np.testing.assert_allclose(moved.samples.normals, base.samples.normals @ R.T, atol=1e-9)
+
+
+def test_mirroring_node_transform_keeps_outward_winding(tmp_path):
+    box = trimesh.creation.box(extents=(0.1, 0.05, 0.02))
+    scene = trimesh.Scene()
+    mirror = np.diag([-1.0, 1.0, 1.0, 1.0])
+    mirror[:3, 3] = (0.3, 0.0, 0.0)
+    scene.add_geometry(box, transform=mirror)
+    out = tmp_path / "mirrored.glb"
+    scene.export(out)
+    obj = load_object(out, samples=0)
+    # The reader undoes the winding flip of the reflection itself: nothing to repair.
+    assert obj.is_closed and obj.warnings == ()
+    assert obj.volume == pytest.approx(0.1 * 0.05 * 0.02, rel=1e-6)
+    np.testing.assert_allclose(obj.frame_origin, [0.3, 0.0, 0.0], atol=1e-7)
