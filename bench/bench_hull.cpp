@@ -22,7 +22,7 @@
 #define GRASP_TOOL_SHARED_DIR "../shared"
 #endif
 #ifndef GRASP_BENCH_BUILD_FLAGS
-#define GRASP_BENCH_BUILD_FLAGS ""
+#define GRASP_BENCH_BUILD_FLAGS "build flags unknown"
 #endif
 
 // Until our QuickHull lands in cpp/src/hull.cpp, convex_hull() is declared but not defined: a
@@ -48,17 +48,19 @@ struct Config {
   int sets6 = 200;   // 6-D sets per size and source
   int reps = 3;      // runs per set and method; the fastest counts (filters other jobs' noise)
   unsigned long long seed = 20261213;
+  double relative_tolerance = -1;  // ours; < 0: the HullOptions default
   std::string command;
 };
 
 [[noreturn]] void usage(const std::string& problem) {
   std::cerr << "bench_hull: " << problem << "\n"
             << "usage: bench_hull [--quick] [--check] [--write docs/benchmarks.md] [--mesh file.stl]\n"
-            << "                  [--sets N] [--reps R] [--seed S] [--wall]\n"
+            << "                  [--sets N] [--reps R] [--seed S] [--wall] [--relative-tolerance T]\n"
             << "  --quick   a few sets per size, no 100k-point clouds (seconds)\n"
             << "  --check   exit 1 if any hull disagrees with qhull\n"
             << "  --write   replace the bench_hull block of the Hull section of that file\n"
-            << "  --wall    time with the wall clock instead of the thread's CPU time\n";
+            << "  --wall    time with the wall clock instead of the thread's CPU time\n"
+            << "  --relative-tolerance  HullOptions::relative_tolerance of ours (default: the library's)\n";
   std::exit(2);
 }
 
@@ -83,6 +85,13 @@ Config parse(int argc, char** argv) {
     if (a == "--quick") cfg.quick = true;
     else if (a == "--check") cfg.check = true;
     else if (a == "--wall") bench::use_wall_clock = true;
+    else if (a == "--relative-tolerance") {
+      const std::string v = value(i);
+      char* end = nullptr;
+      cfg.relative_tolerance = std::strtod(v.c_str(), &end);
+      if (!end || *end || !(cfg.relative_tolerance >= 0))
+        usage("--relative-tolerance expects a number >= 0, got '" + v + "'");
+    }
     else if (a == "--write") cfg.write_path = value(i);
     else if (a == "--mesh") cfg.mesh = value(i);
     else if (a == "--sets") { cfg.sets6 = positive(a, value(i)); sets_given = true; }
@@ -102,18 +111,20 @@ Config parse(int argc, char** argv) {
 struct Row {
   std::string set;
   int dim = 0, points = 0, sets = 0;
-  std::vector<double> t_ours, t_qhull, t_cgal;
+  std::vector<double> t_ours, t_ours_volume, t_qhull, t_cgal;
   std::vector<double> f_ours, f_qhull, f_cgal, hyperplanes;
   int mismatch_ours = 0, mismatch_cgal = 0;
 };
 
 /// Our hull, timed; the workspace and result are reused across calls (the intended use).
+/// `like_qhull` computes what qhull "Qt" gives (facets, normals, offsets, neighbours, vertices);
+/// `defaults` adds the volume (HullOptions defaults), which the checks use.
 struct OurHull {
   grasp_tool::HullWorkspace ws;
   grasp_tool::HullResult res;
-  grasp_tool::HullOptions opt;
-  double run(const Eigen::MatrixXd& pts) {
-    if (!ours_available()) return std::nan("");
+  grasp_tool::HullOptions like_qhull, defaults;
+  OurHull() { like_qhull.compute_volume = false; }
+  double run(const Eigen::MatrixXd& pts, const grasp_tool::HullOptions& opt) {
     const double t0 = bench::now_seconds();
     grasp_tool::convex_hull(pts, opt, ws, res);
     return bench::now_seconds() - t0;
@@ -124,7 +135,50 @@ bool close_rel(double a, double b, double tol) { return std::abs(a - b) <= tol *
 
 int mismatch_reports = 0;
 void report(const std::string& row, int set, const std::string& what) {
-  if (++mismatch_reports <= 20) std::cerr << "MISMATCH " << row << " set " << set << ": " << what << "\n";
+  if (++mismatch_reports <= 20) std::cerr << "MISMATCH " << row << " set " << set << ":" << what << "\n";
+}
+
+/// Why our hull (res, with volume) disagrees with qhull's on points p, or breaks its own
+/// contract (hull.hpp: unit normals, every point within `tolerance` below every facet, vertices
+/// = the ids used by facets); empty if all is well.
+std::string compare_ours(const grasp_tool::HullResult& o, const bench::ReferenceHull& q, const Eigen::MatrixXd& p,
+                         double vol_tol) {
+  std::ostringstream why;
+  why.precision(12);
+  const int d = static_cast<int>(p.rows());
+  const int nf = o.num_facets();
+  if (o.rank != d) why << " rank " << o.rank << " (qhull full-dimensional);";
+  if (o.vertices != q.vertices) why << " vertices " << o.vertices.size() << " vs qhull " << q.vertices.size() << ";";
+  if (!close_rel(o.volume, q.volume, vol_tol)) why << " volume " << o.volume << " vs qhull " << q.volume << ";";
+  const double scale = p.cwiseAbs().maxCoeff();
+  const int oh = bench::count_hyperplanes(d, o.normals, o.offsets, o.neighbors, scale);
+  if (oh != q.num_hyperplanes) why << " facet hyperplanes " << oh << " vs qhull " << q.num_hyperplanes << ";";
+  std::vector<int> used(o.facets);
+  std::sort(used.begin(), used.end());
+  used.erase(std::unique(used.begin(), used.end()), used.end());
+  if (used != o.vertices) why << " facets use " << used.size() << " points, vertices lists " << o.vertices.size() << ";";
+  const Eigen::Map<const Eigen::MatrixXd> normals(o.normals.data(), d, nf);
+  const double worst_norm = nf ? (normals.colwise().norm().array() - 1.0).abs().maxCoeff() : 0.0;
+  if (worst_norm > 1e-9) why << " normal length off by " << worst_norm << ";";
+  // Every point below every facet (a subset of the points for the largest 3-D sets: cost N x F).
+  const Eigen::Map<const Eigen::VectorXd> offsets(o.offsets.data(), nf);
+  const Eigen::Index stride = std::max<Eigen::Index>(1, p.cols() * static_cast<Eigen::Index>(nf) / 20000000);
+  double worst_above = -1e300;
+  for (Eigen::Index k = 0; k < p.cols(); k += stride)
+    worst_above = std::max(worst_above, (normals.transpose() * p.col(k) - offsets).maxCoeff());
+  if (nf && worst_above > o.tolerance + 1e-12 * scale)
+    why << " a point is " << worst_above << " above a facet (tolerance " << o.tolerance << ");";
+  return why.str();
+}
+
+/// Why CGAL's hull disagrees with qhull's; empty if it agrees (checks the references too).
+std::string compare_cgal(const bench::ReferenceHull& c, const bench::ReferenceHull& q, double vol_tol) {
+  std::ostringstream why;
+  why.precision(12);
+  if (!c.ok) why << " " << c.error << ";";
+  if (c.num_vertices != q.num_vertices) why << " vertices " << c.num_vertices << " vs qhull " << q.num_vertices << ";";
+  if (!close_rel(c.volume, q.volume, vol_tol)) why << " volume " << c.volume << " vs qhull " << q.volume << ";";
+  return why.str();
 }
 
 /// Times every method on every set (interleaved, so load from other jobs hits all alike),
@@ -132,64 +186,53 @@ void report(const std::string& row, int set, const std::string& what) {
 void run_row(Row& row, const std::vector<Eigen::MatrixXd>& sets, int reps, int warmup, OurHull& ours) {
   const double vol_tol = 1e-8;
   const int d = row.dim;
+  const bool with_ours = ours_available();
   const auto cgal = [d](const Eigen::MatrixXd& p) { return d == 6 ? bench::cgal_hull_6d(p) : bench::cgal_hull_3d(p); };
   // Warm-up: caches, allocator pools, our workspace capacity.
   for (std::size_t s = 0; s < std::min<std::size_t>(sets.size(), static_cast<std::size_t>(warmup)); ++s) {
-    ours.run(sets[s]);
+    if (with_ours) ours.run(sets[s], ours.defaults);
     bench::qhull_hull(sets[s], "Qt");
     cgal(sets[s]);
   }
   row.sets = static_cast<int>(sets.size());
   for (std::size_t s = 0; s < sets.size(); ++s) {
     const Eigen::MatrixXd& p = sets[s];
-    const int si = static_cast<int>(s);
-    double best_ours = 1e300, best_q = 1e300, best_c = 1e300;
+    double best_ours = 1e300, best_ours_volume = 1e300, best_q = 1e300, best_c = 1e300;
     bench::ReferenceHull q, c;
     for (int r = 0; r < reps; ++r) {
-      best_ours = std::min(best_ours, ours.run(p));
+      if (with_ours) best_ours = std::min(best_ours, ours.run(p, ours.like_qhull));
       q = bench::qhull_hull(p, "Qt");
       best_q = std::min(best_q, q.seconds);
       c = cgal(p);
       best_c = std::min(best_c, c.seconds);
-    }
-    if (ours_available()) {
-      row.t_ours.push_back(best_ours);
-      row.f_ours.push_back(ours.res.num_facets());
+      if (with_ours) best_ours_volume = std::min(best_ours_volume, ours.run(p, ours.defaults));  // last: checked
     }
     row.t_qhull.push_back(best_q);
     row.t_cgal.push_back(best_c);
-    const grasp_tool::HullResult& o = ours.res;
     row.f_qhull.push_back(q.num_facets);
     row.f_cgal.push_back(c.num_facets);
     row.hyperplanes.push_back(q.num_hyperplanes);
+    if (with_ours) {
+      row.t_ours.push_back(best_ours);
+      row.t_ours_volume.push_back(best_ours_volume);
+      row.f_ours.push_back(ours.res.num_facets());
+    }
+    const int si = static_cast<int>(s);
     if (!q.ok) {
-      report(row.set, si, "qhull failed: " + q.error);
-      ++row.mismatch_ours;
+      report(row.set, si, " qhull failed: " + q.error);
+      row.mismatch_ours += with_ours;
       ++row.mismatch_cgal;
       continue;
     }
-    // Ours against qhull: the same vertices, volume and facet hyperplanes.
-    std::ostringstream why;
-    if (ours_available()) {
-    if (o.rank != d) why << " rank " << o.rank << " (qhull full-dimensional);";
-    if (o.vertices != q.vertices)
-      why << " vertices " << o.vertices.size() << " vs qhull " << q.vertices.size() << ";";
-    if (!close_rel(o.volume, q.volume, vol_tol)) why << " volume " << o.volume << " vs qhull " << q.volume << ";";
-    const int oh = bench::count_hyperplanes(d, o.normals, o.offsets, o.neighbors, p.cwiseAbs().maxCoeff());
-    if (oh != q.num_hyperplanes) why << " facet hyperplanes " << oh << " vs qhull " << q.num_hyperplanes << ";";
-    if (!why.str().empty()) {
+    const std::string why = with_ours ? compare_ours(ours.res, q, p, vol_tol) : std::string();
+    if (!why.empty()) {
       ++row.mismatch_ours;
-      report(row.set, si, "ours:" + why.str());
+      report(row.set, si, " ours:" + why);
     }
-    }
-    // CGAL against qhull (checks the references too).
-    std::ostringstream whyc;
-    if (!c.ok) whyc << " " << c.error << ";";
-    if (c.num_vertices != q.num_vertices) whyc << " vertices " << c.num_vertices << " vs qhull " << q.num_vertices << ";";
-    if (!close_rel(c.volume, q.volume, vol_tol)) whyc << " volume " << c.volume << " vs qhull " << q.volume << ";";
-    if (!whyc.str().empty()) {
+    const std::string whyc = compare_cgal(c, q, vol_tol);
+    if (!whyc.empty()) {
       ++row.mismatch_cgal;
-      report(row.set, si, "CGAL:" + whyc.str());
+      report(row.set, si, " CGAL:" + whyc);
     }
   }
 }
@@ -219,12 +262,12 @@ std::string ratio(const std::vector<double>& num, const std::vector<double>& den
 
 std::string table(const std::vector<Row>& rows) {
   std::ostringstream os;
-  os << "| set | dim | points | sets | ours ms | facets | qhull Qt ms | facets | CGAL ms | facets "
+  os << "| set | dim | points | sets | ours ms | facets | ours +volume ms | qhull Qt ms | facets | CGAL ms | facets "
         "| qhull Qt / ours | CGAL / ours | hyperplanes | mismatches ours, CGAL |\n"
-     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const Row& r : rows) {
     os << "| " << r.set << " | " << r.dim << " | " << r.points << " | " << r.sets << " | " << ms(r.t_ours) << " | "
-       << fmt(bench::mean(r.f_ours), 4) << " | " << ms(r.t_qhull) << " | " << fmt(bench::mean(r.f_qhull), 4) << " | "
+       << fmt(bench::mean(r.f_ours), 4) << " | " << ms(r.t_ours_volume) << " | " << ms(r.t_qhull) << " | " << fmt(bench::mean(r.f_qhull), 4) << " | "
        << ms(r.t_cgal) << " | " << fmt(bench::mean(r.f_cgal), 4) << " | " << ratio(r.t_qhull, r.t_ours) << " | "
        << ratio(r.t_cgal, r.t_ours) << " | " << fmt(bench::mean(r.hyperplanes), 4) << " | " << r.mismatch_ours
        << ", " << r.mismatch_cgal << " |\n";
@@ -268,6 +311,8 @@ int main(int argc, char** argv) {
   }
 
   OurHull ours;
+  if (cfg.relative_tolerance >= 0)
+    ours.like_qhull.relative_tolerance = ours.defaults.relative_tolerance = cfg.relative_tolerance;
   std::vector<Row> rows;
   const int contact_counts[] = {3, 4, 5, 8};
   for (const std::string source : {"synthetic GWS", "hammer GWS"}) {
@@ -314,18 +359,25 @@ int main(int argc, char** argv) {
   int mismatches = 0;
   for (const Row& r : rows) mismatches += r.mismatch_ours + r.mismatch_cgal;
   std::ostringstream md;
+  const std::string runs = cfg.reps > 1 ? "the best of " + std::to_string(cfg.reps) + " runs" : std::string("one run");
   md << "Measured " << bench::utc_now() << " on " << bench::cpu_model() << " ("
-     << std::thread::hardware_concurrency() << " cores, shared with other jobs), " << bench::compiler_id() << " "
-     << GRASP_BENCH_BUILD_FLAGS << ", libqhull_r " << bench::qhull_version() << ", CGAL " << bench::cgal_version()
+     << std::thread::hardware_concurrency() << " cores, shared with other jobs); " << bench::compiler_id() << ", "
+     << GRASP_BENCH_BUILD_FLAGS << "; libqhull_r " << bench::qhull_version() << "; CGAL " << bench::cgal_version()
      << ".\n\nCommand (from the repository root): `" << cfg.command << "`\n\n"
-     << "Times are medians over the sets of the per-set " << (bench::use_wall_clock ? "wall time" : "CPU time of the benchmark thread (single-threaded code; leaves out time other jobs hold the core)") << " (" << (cfg.reps > 1 ? "best of " + std::to_string(cfg.reps) + " runs" : std::string("one run"))
-     << ", after a warm-up; all methods on each set in turn); \"facets\" are means per set of each method's simplicial output (qhull \"Qt\" triangles, CGAL "
-        "hull cells), which triangulate the polytope's non-simplicial facets differently; \"hyperplanes\" is "
-        "the mean number of the polytope's facets (qhull's, coplanar pieces joined). 6-D sets: contacts x "
-     << edges << " cone edges, mu = " << mu << "; synthetic contacts on the unit sphere (rho = 1), hammer contacts "
-     << "from " << sample.points.cols() << " area-weighted samples of `048_hammer.stl` (rho = "
-     << fmt(hammer.rho, 3) << " m). A mismatch is a set where ours disagrees with qhull (vertices, volume to 1e-8, "
-        "hyperplanes) or CGAL with qhull (vertex count, volume).\n\n"
+     << "- Times (ms): median over the sets of each set's time, " << runs << " after a warm-up, all methods on a "
+     << "set in turn; clock: "
+     << (bench::use_wall_clock ? "wall time." : "CPU time of the benchmark thread (the timed code is single-threaded; "
+                                                 "this leaves out the time other jobs hold the core).")
+     << "\n- \"ours\": what qhull \"Qt\" gives (facets, normals, offsets, neighbours, vertices; "
+        "`compute_volume = false`); \"ours +volume\": the `HullOptions` defaults. One workspace reused.\n"
+        "- \"facets\": mean per set of each method's simplicial output (qhull \"Qt\" triangles, CGAL hull cells); "
+        "they triangulate the polytope's non-simplicial facets differently. \"hyperplanes\": mean number of the "
+        "polytope's facets (qhull's, coplanar pieces joined).\n"
+     << "- 6-D sets: contacts x " << edges << " cone edges, mu = " << mu << "; synthetic: contacts on the unit sphere, "
+     << "rho = 1; hammer: contacts from " << sample.points.cols() << " area-weighted samples of `048_hammer.stl`, rho = "
+     << fmt(hammer.rho, 3) << " m. 3-D: uniform in the unit ball, on the unit sphere.\n"
+     << "- Mismatches: sets where ours disagrees with qhull (hull vertices, volume to 1e-8, hyperplanes), and "
+        "where CGAL does (vertex count, volume).\n\n"
      << table(rows) << "\n" << targets(rows) << "\n";
   std::cout << md.str();
   if (mismatches) std::cerr << "bench_hull: " << mismatches << " mismatching sets\n";
