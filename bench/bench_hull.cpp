@@ -25,20 +25,7 @@
 #define GRASP_BENCH_BUILD_FLAGS "build flags unknown"
 #endif
 
-// Until our QuickHull lands in cpp/src/hull.cpp, convex_hull() is declared but not defined: a
-// weak declaration lets the benchmark link and run the references alone (ours: "pending").
-namespace grasp_tool {
-void convex_hull(const Eigen::Ref<const Eigen::MatrixXd>& points, const HullOptions& options, HullWorkspace& ws,
-                 HullResult& result) __attribute__((weak));
-}
-
 namespace {
-
-bool ours_available() {
-  using Fn = void (*)(const Eigen::Ref<const Eigen::MatrixXd>&, const grasp_tool::HullOptions&,
-                      grasp_tool::HullWorkspace&, grasp_tool::HullResult&);
-  return static_cast<Fn>(&grasp_tool::convex_hull) != nullptr;
-}
 
 struct Config {
   bool quick = false;
@@ -186,11 +173,10 @@ std::string compare_cgal(const bench::ReferenceHull& c, const bench::ReferenceHu
 void run_row(Row& row, const std::vector<Eigen::MatrixXd>& sets, int reps, int warmup, OurHull& ours) {
   const double vol_tol = 1e-8;
   const int d = row.dim;
-  const bool with_ours = ours_available();
   const auto cgal = [d](const Eigen::MatrixXd& p) { return d == 6 ? bench::cgal_hull_6d(p) : bench::cgal_hull_3d(p); };
   // Warm-up: caches, allocator pools, our workspace capacity.
   for (std::size_t s = 0; s < std::min<std::size_t>(sets.size(), static_cast<std::size_t>(warmup)); ++s) {
-    if (with_ours) ours.run(sets[s], ours.defaults);
+    ours.run(sets[s], ours.defaults);
     bench::qhull_hull(sets[s], "Qt");
     cgal(sets[s]);
   }
@@ -200,31 +186,29 @@ void run_row(Row& row, const std::vector<Eigen::MatrixXd>& sets, int reps, int w
     double best_ours = 1e300, best_ours_volume = 1e300, best_q = 1e300, best_c = 1e300;
     bench::ReferenceHull q, c;
     for (int r = 0; r < reps; ++r) {
-      if (with_ours) best_ours = std::min(best_ours, ours.run(p, ours.like_qhull));
+      best_ours = std::min(best_ours, ours.run(p, ours.like_qhull));
       q = bench::qhull_hull(p, "Qt");
       best_q = std::min(best_q, q.seconds);
       c = cgal(p);
       best_c = std::min(best_c, c.seconds);
-      if (with_ours) best_ours_volume = std::min(best_ours_volume, ours.run(p, ours.defaults));  // last: checked
+      best_ours_volume = std::min(best_ours_volume, ours.run(p, ours.defaults));  // last: checked
     }
     row.t_qhull.push_back(best_q);
     row.t_cgal.push_back(best_c);
     row.f_qhull.push_back(q.num_facets);
     row.f_cgal.push_back(c.num_facets);
     row.hyperplanes.push_back(q.num_hyperplanes);
-    if (with_ours) {
-      row.t_ours.push_back(best_ours);
-      row.t_ours_volume.push_back(best_ours_volume);
-      row.f_ours.push_back(ours.res.num_facets());
-    }
+    row.t_ours.push_back(best_ours);
+    row.t_ours_volume.push_back(best_ours_volume);
+    row.f_ours.push_back(ours.res.num_facets());
     const int si = static_cast<int>(s);
     if (!q.ok) {
       report(row.set, si, " qhull failed: " + q.error);
-      row.mismatch_ours += with_ours;
+      ++row.mismatch_ours;
       ++row.mismatch_cgal;
       continue;
     }
-    const std::string why = with_ours ? compare_ours(ours.res, q, p, vol_tol) : std::string();
+    const std::string why = compare_ours(ours.res, q, p, vol_tol);
     if (!why.empty()) {
       ++row.mismatch_ours;
       report(row.set, si, " ours:" + why);
@@ -251,13 +235,9 @@ std::string fmt(double x, int digits = 3) {
   return buf;
 }
 
-std::string ms(const std::vector<double>& t) {
-  const double m = bench::median(t);
-  return m == m ? fmt(1e3 * m) : "pending";
-}
+std::string ms(const std::vector<double>& t) { return fmt(1e3 * bench::median(t)); }
 std::string ratio(const std::vector<double>& num, const std::vector<double>& den) {
-  const double r = bench::median(num) / bench::median(den);
-  return r == r ? fmt(r, 3) + "x" : "pending";
+  return fmt(bench::median(num) / bench::median(den), 3) + "x";
 }
 
 std::string table(const std::vector<Row>& rows) {
@@ -278,7 +258,6 @@ std::string table(const std::vector<Row>& rows) {
 /// The issue's targets, judged on the medians of this run.
 std::string targets(const std::vector<Row>& rows) {
   std::ostringstream os;
-  if (!ours_available()) return "Targets (issue 2): pending (our hull has not landed).";
   bool all = true;
   os << "Targets (issue 2), speed-up of the median over qhull \"Qt\":";
   for (const Row& r : rows) {
