@@ -88,7 +88,7 @@ Config parse(int argc, char** argv) {
     else usage("unknown argument '" + a + "'");
   }
   if (cfg.quick) {
-    if (!sets_given) cfg.sets6 = 6;
+    if (!sets_given) cfg.sets6 = 4;
     if (!reps_given) cfg.reps = 1;
   }
   return cfg;
