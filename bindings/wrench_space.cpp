@@ -20,6 +20,7 @@ py::dict stats_dict(const FastPathStats& s) {
   d["rejected_force"] = s.rejected_force;
   d["rejected_torque"] = s.rejected_torque;
   d["rejected_exact"] = s.rejected_exact;
+  d["nearest_facet"] = s.nearest_facet;
   d["full_hull"] = s.full_hull;
   d["force_closure"] = s.force_closure;
   return d;
@@ -86,7 +87,8 @@ void bind_wrench_space(py::module_& m) {
       .value("ForceTest", DecisionStage::ForceTest)
       .value("TorqueTest", DecisionStage::TorqueTest)
       .value("ExactTest", DecisionStage::ExactTest)
-      .value("FullHull", DecisionStage::FullHull);
+      .value("FullHull", DecisionStage::FullHull)
+      .value("NearestFacet", DecisionStage::NearestFacet);
 
   py::class_<WrenchSpaceOptions>(m, "WrenchSpaceOptions")
       .def(py::init<>())

@@ -1,13 +1,29 @@
-// Force closure and quality measures (DESIGN.md section 2). The evaluation functions land
-// with the rest of issue 3 once the hull (issue 2) is on main.
+// Force closure and quality measures (DESIGN.md section 2) with the fast path:
+//   rank (cheap Gram certificate)  ->  origin outside conv(force parts)?  ->  outside
+//   conv(torque parts)?  ->  outside conv(W) in 6-D?  (Wolfe min-norm-point certificates)
+//   ->  for the survivors, epsilon by a polytope expanded only towards its nearest facet
+//   (expanding_polytope.hpp), started from the simplex around the origin that the 6-D test
+//   ends with; the full hull only when that fails numerically or the volume is asked for.
+// The tests only ever *reject* with a separating-hyperplane certificate, and a grasp whose
+// origin is outside conv(W) has a facet with b <= 0 < tol, so the full hull would reject it
+// too; the expanding polytope returns the hull's minimum facet offset to 1e-12 * scale: both
+// methods give the same answers (tested on >= 10k grasps).
 #include "grasp_tool/quality.hpp"
 
 #include "check.hpp"
+#include "expanding_polytope.hpp"
+#include "min_norm_point.hpp"
 
+#include <Eigen/Cholesky>
 #include <Eigen/QR>
 #include <Eigen/SVD>
 
+#include <omp.h>
+
+#include <algorithm>
 #include <cmath>
+#include <exception>
+#include <limits>
 #include <stdexcept>
 
 namespace grasp_tool {
@@ -18,72 +34,459 @@ FastPathStats& FastPathStats::operator+=(const FastPathStats& o) {
   rejected_force += o.rejected_force;
   rejected_torque += o.rejected_torque;
   rejected_exact += o.rejected_exact;
+  nearest_facet += o.nearest_facet;
   full_hull += o.full_hull;
   force_closure += o.force_closure;
   return *this;
 }
 
 struct GraspWorkspace::Impl {
-  WrenchMatrix wrenches;
+  WrenchMatrix primitive;  // 6 x (n m): the primitive wrenches of the grasp
+  WrenchMatrix sums;       // 6 x m^n: the L-infinity point set
+  const WrenchMatrix* points = &primitive;  // the GWS point set of the last evaluation
+  HullWorkspace hull_ws;
   HullResult hull;
+  detail::ExpandingPolytope expanding;
+  Eigen::VectorXd forces_used;  // evaluate_contacts
 };
 
 GraspWorkspace::GraspWorkspace() : impl_(new Impl) {}
 GraspWorkspace::~GraspWorkspace() = default;
 GraspWorkspace::GraspWorkspace(GraspWorkspace&&) noexcept = default;
 GraspWorkspace& GraspWorkspace::operator=(GraspWorkspace&&) noexcept = default;
-const WrenchMatrix& GraspWorkspace::wrenches() const { return impl_->wrenches; }
+const WrenchMatrix& GraspWorkspace::wrenches() const { return *impl_->points; }
 const HullResult& GraspWorkspace::hull() const { return impl_->hull; }
 
 namespace {
-[[noreturn]] void not_yet(const char* what) {
-  throw std::logic_error(std::string(what) + ": not implemented yet (issue 3, waits for the hull)");
-}
-}  // namespace
 
-GraspQuality evaluate_grasp(const GraspProblem&, const Eigen::Ref<const Eigen::VectorXi>&,
-                            GraspWorkspace&, EvalMethod) {
-  not_yet("evaluate_grasp");
-}
-GraspQuality evaluate_grasp(const GraspProblem&, const int*, int, GraspWorkspace&, EvalMethod) {
-  not_yet("evaluate_grasp");
-}
-void evaluate_grasps(const GraspProblem&, const Eigen::Ref<const GraspIndexMatrix>&, int,
-                     std::vector<GraspQuality>&, std::vector<GraspWorkspace>&, EvalMethod) {
-  not_yet("evaluate_grasps");
-}
-std::vector<GraspQuality> evaluate_grasps(const GraspProblem&,
-                                          const Eigen::Ref<const GraspIndexMatrix>&, int,
-                                          EvalMethod) {
-  not_yet("evaluate_grasps");
-}
-ContactQuality evaluate_contacts(const Contacts&, const WrenchSpaceOptions&, GraspWorkspace&,
-                                 EvalMethod) {
-  not_yet("evaluate_contacts");
-}
-GraspQuality quality_from_hull(const Eigen::Ref<const WrenchMatrix>&, const HullResult&,
-                               const WrenchSpaceOptions&) {
-  not_yet("quality_from_hull");
-}
+constexpr double kRankTolerance = 1e-9;      // singular values below this * sigma_max are 0
+constexpr double kSeparationMargin = 1e-12;  // certificate margin, relative to the scale
 
-int wrench_rank(const Eigen::Ref<const WrenchMatrix>& wrenches, double relative_tolerance) {
-  if (wrenches.cols() == 0) return 0;
-  // Singular values of W from the 6 x 6 triangular factor of W^T = Q R (no squaring of the
-  // condition number as W W^T would).
+/// Rank of a 6 x N set from the R factor of its transpose (accurate, a few microseconds).
+int precise_rank(const Eigen::Ref<const WrenchMatrix>& w, double relative_tolerance) {
+  if (w.cols() == 0) return 0;
   Eigen::Matrix<double, 6, 6> R = Eigen::Matrix<double, 6, 6>::Zero();
-  if (wrenches.cols() >= 6) {
-    Eigen::HouseholderQR<Eigen::Matrix<double, Eigen::Dynamic, 6>> qr(wrenches.transpose());
+  if (w.cols() >= 6) {
+    Eigen::HouseholderQR<Eigen::Matrix<double, Eigen::Dynamic, 6>> qr(w.transpose());
     R = qr.matrixQR().topRows<6>().triangularView<Eigen::Upper>();
   } else {
-    R.leftCols(wrenches.cols()) = wrenches;
+    R.leftCols(w.cols()) = w;
   }
   Eigen::JacobiSVD<Eigen::Matrix<double, 6, 6>> svd(R);
-  const auto& s = svd.singularValues();  // descending
+  const auto& s = svd.singularValues();
   if (!(s[0] > 0)) return 0;
   int rank = 0;
   for (int k = 0; k < 6; ++k)
     if (s[k] > relative_tolerance * s[0]) ++rank;
   return rank;
+}
+
+/// Rank with a cheap certificate for the common full-rank case: with G = W W^T = L L^T,
+/// lambda_min(G) >= 1 / trace(G^-1) = 1 / |L^-1|_F^2. When that bound shows
+/// sigma_min / sigma_max > 1e-6 (far above kRankTolerance) the rank is 6; otherwise the
+/// accurate method decides, so the answer is always the accurate method's.
+int fast_rank(const Eigen::Ref<const WrenchMatrix>& w) {
+  if (w.cols() >= 6) {
+    Eigen::Matrix<double, 6, 6> G;
+    G.setZero();
+    G.selfadjointView<Eigen::Lower>().rankUpdate(w);
+    G = G.selfadjointView<Eigen::Lower>();
+    const double trace = G.trace();
+    Eigen::LLT<Eigen::Matrix<double, 6, 6>> llt(G);
+    if (trace > 0 && llt.info() == Eigen::Success) {
+      Eigen::Matrix<double, 6, 6> Linv = Eigen::Matrix<double, 6, 6>::Identity();
+      llt.matrixL().solveInPlace(Linv);
+      const double lambda_min_bound = 1.0 / Linv.squaredNorm();
+      if (lambda_min_bound > 1e-12 * trace) return 6;
+    }
+  }
+  return precise_rank(w, kRankTolerance);
+}
+
+/// Linear minimisation oracle over the rows [row0, row0 + D) of a GWS point set shifted by
+/// `shift`: the L1 set (a scan of the primitive wrenches) or the L-infinity Minkowski sum
+/// (the sum of per-contact minimisers), so the m^n sums are never formed here.
+template <int D>
+struct Oracle {
+  using Vec = Eigen::Matrix<double, D, 1>;
+  const double* data;  // 6 x (n m) primitive wrenches, column-major
+  int n, m, row0;
+  bool minkowski;
+  Vec shift;
+
+  double operator()(const Vec& x, Vec& p) const {
+    if (!minkowski) {
+      const int count = n * m;
+      double best = std::numeric_limits<double>::infinity();
+      int arg = 0;
+      for (int j = 0; j < count; ++j) {
+        const double* c = data + 6 * j + row0;
+        double v = 0.0;
+        for (int r = 0; r < D; ++r) v += x[r] * c[r];
+        if (v < best) {
+          best = v;
+          arg = j;
+        }
+      }
+      p = Eigen::Map<const Vec>(data + 6 * arg + row0) + shift;
+      return best + x.dot(shift);
+    }
+    p = shift;
+    for (int i = 0; i < n; ++i) {
+      double best = std::numeric_limits<double>::infinity();
+      int arg = 0;
+      for (int j = 0; j < m; ++j) {
+        const double* c = data + 6 * (i * m + j) + row0;
+        double v = 0.0;
+        for (int r = 0; r < D; ++r) v += x[r] * c[r];
+        if (v < best) {
+          best = v;
+          arg = j;
+        }
+      }
+      p += Eigen::Map<const Vec>(data + 6 * (i * m + arg) + row0);
+    }
+    return x.dot(p);
+  }
+
+  Vec start() const {
+    Vec p = shift;
+    if (!minkowski) return p + Eigen::Map<const Vec>(data + row0);
+    for (int i = 0; i < n; ++i) p += Eigen::Map<const Vec>(data + 6 * i * m + row0);
+    return p;
+  }
+};
+
+/// Outcome of the cheap tests for one (shifted) origin.
+struct Certificate {
+  DecisionStage stage = DecisionStage::FullHull;  // FullHull: not certified outside
+  bool has_simplex = false;  // the 6-D test ended on 7 points around the origin
+  Eigen::Matrix<double, 6, 7> simplex;
+};
+
+/// Which cheap test certifies that the (shifted) origin is not strictly inside the GWS (so
+/// not force closure); FullHull if none does.
+void certify_outside(const WrenchMatrix& prim, int n, int m, bool minkowski, const Wrench& shift,
+                     double scale, double boundary_tol, Certificate& c) {
+  const double margin = kSeparationMargin * scale;
+  const double scale2 = scale * scale;
+  c.has_simplex = false;
+  {
+    Oracle<3> force{prim.data(), n, m, 0, minkowski, shift.head<3>()};
+    detail::MinNormPoint<3> mnp;
+    if (mnp.separated(force, force.start(), margin, scale2)) {
+      c.stage = DecisionStage::ForceTest;
+      return;
+    }
+  }
+  {
+    Oracle<3> torque{prim.data(), n, m, 3, minkowski, shift.tail<3>()};
+    detail::MinNormPoint<3> mnp;
+    if (mnp.separated(torque, torque.start(), margin, scale2)) {
+      c.stage = DecisionStage::TorqueTest;
+      return;
+    }
+  }
+  Oracle<6> full{prim.data(), n, m, 0, minkowski, shift};
+  detail::MinNormPoint<6> mnp;
+  if (mnp.separated(full, full.start(), margin, scale2)) {
+    c.stage = DecisionStage::ExactTest;
+    return;
+  }
+  c.stage = DecisionStage::FullHull;
+  // Converged on the origin inside a full corral: a simplex of points of the GWS around it.
+  if (mnp.size == 7 && (mnp.lambda.array() > 1e-12).all()) {
+    c.has_simplex = true;
+    c.simplex = mnp.corral;
+    return;
+  }
+  // Converged on the origin inside a smaller corral: the origin is in the affine hull of at
+  // most 6 points, often on the boundary of W (a pair of contacts whose connecting line is in
+  // both friction cones puts all its wrenches in a hyperplane through the origin: no torque
+  // about that line). Directions u orthogonal to the corral are candidate supporting
+  // hyperplanes: eps <= h(u) = max_p u.p for every unit u, so h(+-u) <= tol / 2 certifies
+  // "not force closure" (the full hull would find min b <= h(u) < tol too).
+  Eigen::Matrix<double, 6, 6> C = Eigen::Matrix<double, 6, 6>::Zero();
+  const int cols = std::min(mnp.size, 6);
+  C.leftCols(cols) = mnp.corral.leftCols(cols);
+  Eigen::JacobiSVD<Eigen::Matrix<double, 6, 6>> svd(C, Eigen::ComputeFullU);
+  const auto& sv = svd.singularValues();
+  for (int k = 0; k < 6; ++k) {
+    if (sv[k] > 1e-9 * sv[0]) continue;
+    const Wrench u = svd.matrixU().col(k);
+    Wrench p;
+    const double h_plus = -full(-u, p);  // max_p u.p
+    const double h_minus = full(u, p);   // min_p u.p = -max_p (-u).p
+    if (h_plus <= 0.5 * boundary_tol || -h_minus <= 0.5 * boundary_tol) {
+      c.stage = DecisionStage::ExactTest;
+      return;
+    }
+  }
+}
+
+/// Distance from the (shifted) origin to the boundary of the GWS by the expanding polytope.
+bool nearest_facet(const WrenchMatrix& prim, int n, int m, bool minkowski, const Wrench& shift,
+                   double scale, const Certificate& c, detail::ExpandingPolytope& epa,
+                   detail::ExpandingPolytope::Result& r) {
+  if (!c.has_simplex) return false;
+  Oracle<6> oracle{prim.data(), n, m, 0, minkowski, shift};
+  auto support = [&oracle](const Wrench& a, Wrench& s) { return -oracle(-a, s); };
+  return epa.run(c.simplex, support, scale, r);
+}
+
+/// Fills the hull-derived fields of q (condition 1 and 2, epsilon, weakest direction).
+void fill_from_hull(const HullResult& hull, const WrenchSpaceOptions& o, double scale,
+                    GraspQuality& q) {
+  q.num_facets = hull.num_facets();
+  q.volume = o.compute_volume ? hull.volume : 0.0;
+  const double tol = o.relative_tolerance * scale;
+  const bool full = hull.rank == 6 && hull.num_facets() > 0 && q.rank == 6;
+  if (full) {
+    int arg = 0;
+    double bmin = hull.offsets[0];
+    for (int f = 1; f < hull.num_facets(); ++f)
+      if (hull.offsets[static_cast<std::size_t>(f)] < bmin) {
+        bmin = hull.offsets[static_cast<std::size_t>(f)];
+        arg = f;
+      }
+    q.force_closure = bmin > tol;
+    if (q.force_closure) {
+      q.epsilon = bmin;
+      q.weakest_direction = Eigen::Map<const Wrench>(hull.normals.data() + 6 * arg);
+    }
+  }
+  if (o.has_external_wrench) {
+    if (full) {
+      double margin = std::numeric_limits<double>::infinity();
+      for (int f = 0; f < hull.num_facets(); ++f) {
+        const Eigen::Map<const Wrench> a(hull.normals.data() + 6 * f);
+        margin = std::min(margin, hull.offsets[static_cast<std::size_t>(f)] + a.dot(o.external_wrench));
+      }
+      q.external_margin = margin;
+      q.external_ok = margin > tol;
+    } else {
+      q.external_ok = false;
+    }
+  }
+}
+
+/// Evaluates the grasp whose primitive wrenches (6 x n m) are in w.primitive.
+GraspQuality evaluate_primitive(const WrenchSpaceOptions& o, int n, GraspWorkspace::Impl& w,
+                                FastPathStats& stats, EvalMethod method) {
+  const int m = o.cone_edges;
+  const bool minkowski = o.gws == GwsType::LInfinity;
+  GraspQuality q;
+  ++stats.evaluated;
+  if (minkowski) {
+    minkowski_sum_wrenches(w.primitive, n, w.sums);
+    w.points = &w.sums;
+  } else {
+    w.points = &w.primitive;
+  }
+  const WrenchMatrix& pts = *w.points;
+  const double scale = pts.cols() ? std::sqrt(pts.colwise().squaredNorm().maxCoeff()) : 0.0;
+  q.precision = scale;
+  q.rank = scale > 0 ? fast_rank(pts) : 0;
+  if (q.rank < 6) {
+    q.stage = DecisionStage::Degenerate;
+    q.external_ok = !o.has_external_wrench;
+    ++stats.degenerate;
+    return q;
+  }
+  if (method == EvalMethod::Fast) {
+    Certificate c1, c2;
+    certify_outside(w.primitive, n, m, minkowski, Wrench::Zero(), scale, o.relative_tolerance * scale, c1);
+    if (o.has_external_wrench)
+      certify_outside(w.primitive, n, m, minkowski, o.external_wrench, scale, o.relative_tolerance * scale, c2);
+    const bool out1 = c1.stage != DecisionStage::FullHull;
+    const bool out2 = o.has_external_wrench && c2.stage != DecisionStage::FullHull;
+    if (out1 && (!o.has_external_wrench || out2)) {
+      q.stage = c1.stage;
+      q.external_ok = !o.has_external_wrench;
+      if (c1.stage == DecisionStage::ForceTest) ++stats.rejected_force;
+      if (c1.stage == DecisionStage::TorqueTest) ++stats.rejected_torque;
+      if (c1.stage == DecisionStage::ExactTest) ++stats.rejected_exact;
+      return q;
+    }
+    if (!o.compute_volume) {
+      const double tol = o.relative_tolerance * scale;
+      detail::ExpandingPolytope::Result r1, r2;
+      const bool ok1 = out1 || nearest_facet(w.primitive, n, m, minkowski, Wrench::Zero(), scale, c1, w.expanding, r1);
+      const bool ok2 = !o.has_external_wrench || out2 ||
+                       nearest_facet(w.primitive, n, m, minkowski, o.external_wrench, scale, c2, w.expanding, r2);
+      if (ok1 && ok2) {
+        q.stage = DecisionStage::NearestFacet;
+        q.force_closure = !out1 && r1.epsilon > tol;
+        if (q.force_closure) {
+          q.epsilon = r1.epsilon;
+          q.weakest_direction = r1.direction;
+          ++stats.force_closure;
+        }
+        if (o.has_external_wrench) {
+          q.external_ok = !out2 && r2.epsilon > tol;
+          if (!out2) q.external_margin = r2.epsilon;
+        }
+        ++stats.nearest_facet;
+        return q;
+      }
+    }
+  }
+  HullOptions ho;
+  ho.compute_neighbors = false;
+  ho.compute_volume = o.compute_volume;
+  convex_hull(pts, ho, w.hull_ws, w.hull);
+  ++stats.full_hull;
+  q.stage = DecisionStage::FullHull;
+  fill_from_hull(w.hull, o, scale, q);
+  if (q.force_closure) ++stats.force_closure;
+  return q;
+}
+
+void check_index(int index, int count, Eigen::Index row, Eigen::Index col) {
+  if (index < 0 || index >= count)
+    detail::fail("grasps", "indices in [0, " + std::to_string(count) + ")",
+                 std::to_string(index) + " at row " + std::to_string(row) + ", column " +
+                     std::to_string(col));
+}
+
+}  // namespace
+
+GraspQuality evaluate_grasp(const GraspProblem& problem, const int* indices, int n,
+                            GraspWorkspace& ws, EvalMethod method) {
+  if (n < 1) detail::fail("indices", "at least one contact", n);
+  const int K = problem.num_samples();
+  for (int i = 0; i < n; ++i) check_index(indices[i], K, 0, i);
+  const int m = problem.cone_edges();
+  GraspWorkspace::Impl& w = ws.impl();
+  w.primitive.resize(6, static_cast<Eigen::Index>(n) * m);  // no allocation once large enough
+  const double* src = problem.sample_wrenches().data();
+  for (int i = 0; i < n; ++i)
+    std::copy_n(src + static_cast<std::ptrdiff_t>(6) * m * indices[i], 6 * m,
+                w.primitive.data() + static_cast<std::ptrdiff_t>(6) * m * i);
+  return evaluate_primitive(problem.options(), n, w, ws.stats, method);
+}
+
+GraspQuality evaluate_grasp(const GraspProblem& problem,
+                            const Eigen::Ref<const Eigen::VectorXi>& indices, GraspWorkspace& ws,
+                            EvalMethod method) {
+  return evaluate_grasp(problem, indices.data(), static_cast<int>(indices.size()), ws, method);
+}
+
+void evaluate_grasps(const GraspProblem& problem, const Eigen::Ref<const GraspIndexMatrix>& grasps,
+                     int threads, std::vector<GraspQuality>& results,
+                     std::vector<GraspWorkspace>& workspaces, EvalMethod method) {
+  const Eigen::Index k = grasps.rows();
+  const int n = static_cast<int>(grasps.cols());
+  if (n < 1 && k > 0) detail::fail("grasps", "at least one contact per grasp (k x n, n >= 1)", n);
+  const int K = problem.num_samples();
+  for (Eigen::Index r = 0; r < k; ++r)
+    for (int c = 0; c < n; ++c) check_index(grasps(r, c), K, r, c);
+  if (threads <= 0) threads = omp_get_max_threads();
+  if (static_cast<int>(workspaces.size()) < threads) workspaces.resize(static_cast<std::size_t>(threads));
+  results.resize(static_cast<std::size_t>(k));
+  std::exception_ptr error;
+  // Each grasp is evaluated independently and deterministically, so the schedule (and the
+  // thread count) cannot change any result.
+#pragma omp parallel num_threads(threads)
+  {
+    GraspWorkspace& ws = workspaces[static_cast<std::size_t>(omp_get_thread_num())];
+#pragma omp for schedule(dynamic, 64)
+    for (Eigen::Index r = 0; r < k; ++r) {
+      try {
+        results[static_cast<std::size_t>(r)] = evaluate_grasp(problem, grasps.row(r).data(), n, ws, method);
+      } catch (...) {
+#pragma omp critical(grasp_tool_evaluate_grasps_error)
+        if (!error) error = std::current_exception();
+      }
+    }
+  }
+  if (error) std::rethrow_exception(error);
+}
+
+std::vector<GraspQuality> evaluate_grasps(const GraspProblem& problem,
+                                          const Eigen::Ref<const GraspIndexMatrix>& grasps,
+                                          int threads, EvalMethod method) {
+  std::vector<GraspQuality> results;
+  std::vector<GraspWorkspace> workspaces;
+  evaluate_grasps(problem, grasps, threads, results, workspaces, method);
+  return results;
+}
+
+ContactQuality evaluate_contacts(const Contacts& c, const WrenchSpaceOptions& options,
+                                 GraspWorkspace& ws, EvalMethod method) {
+  validate(options);
+  const Eigen::Index n = c.positions.cols();
+  if (n == 0) detail::fail("positions", "at least one contact (3 x n, n >= 1)", "3 x 0");
+  detail::check_points_normals(c.positions, c.normals, "positions", "normals");
+  if (c.mu.size() != 1 && c.mu.size() != n)
+    detail::fail("mu", "size 1 or " + std::to_string(n), c.mu.size());
+  for (Eigen::Index i = 0; i < c.mu.size(); ++i)
+    if (!(std::isfinite(c.mu[i]) && c.mu[i] >= 0)) detail::fail("mu", "finite values >= 0", c.mu[i]);
+  if (c.normal_forces.size() && c.force_vectors.cols())
+    detail::fail("forces", "at most one of normal_forces and force_vectors", "both");
+  if (c.normal_forces.size() && c.normal_forces.size() != n)
+    detail::fail("normal_forces", "size " + std::to_string(n), c.normal_forces.size());
+  if (c.force_vectors.cols() && c.force_vectors.cols() != n)
+    detail::fail("force_vectors", "3 x " + std::to_string(n), "3 x " + std::to_string(c.force_vectors.cols()));
+  ContactQuality out;
+  out.slipping.assign(static_cast<std::size_t>(n), false);
+  out.normal_forces = Eigen::VectorXd::Constant(n, options.f_max);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double mu = c.mu[c.mu.size() == 1 ? 0 : i];
+    if (c.normal_forces.size()) {
+      const double F = c.normal_forces[i];
+      if (!(std::isfinite(F) && F >= 0)) detail::fail("normal_forces", "finite values >= 0", F);
+      out.normal_forces[i] = F;
+    } else if (c.force_vectors.cols()) {
+      const Eigen::Vector3d f = c.force_vectors.col(i);
+      if (!f.allFinite()) detail::fail("force_vectors", "finite values", detail::nan_at(i));
+      const double fn = f.dot(c.normals.col(i));
+      const double ft = (f - fn * c.normals.col(i)).norm();
+      // Coulomb's (circular) cone with a relative tolerance; pulling is never accepted.
+      out.slipping[static_cast<std::size_t>(i)] = !(fn > 0) || ft > mu * fn * (1 + 1e-9) + 1e-12 * f.norm();
+      out.normal_forces[i] = std::max(fn, 0.0);
+    }
+  }
+  // Contacts that push with zero force apply nothing: leave them out of the GWS.
+  const int m = options.cone_edges;
+  GraspWorkspace::Impl& w = ws.impl();
+  int used = 0;
+  w.primitive.resize(6, n * m);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (!(out.normal_forces[i] > 0)) continue;
+    detail::append_contact_wrenches(c.positions.col(i), c.normals.col(i),
+                                    c.mu[c.mu.size() == 1 ? 0 : i], out.normal_forces[i], m,
+                                    options.torque_scale, options.center,
+                                    w.primitive.data() + 6 * used * m);
+    ++used;
+  }
+  w.primitive.conservativeResize(6, used * m);
+  if (used == 0) {
+    out.quality.stage = DecisionStage::Degenerate;
+    out.quality.external_ok = !options.has_external_wrench;
+    w.points = &w.primitive;
+    return out;
+  }
+  out.quality = evaluate_primitive(options, used, w, ws.stats, method);
+  return out;
+}
+
+int wrench_rank(const Eigen::Ref<const WrenchMatrix>& wrenches, double relative_tolerance) {
+  return precise_rank(wrenches, relative_tolerance);
+}
+
+GraspQuality quality_from_hull(const Eigen::Ref<const WrenchMatrix>& wrenches,
+                               const HullResult& hull, const WrenchSpaceOptions& options) {
+  if (hull.dim != 6 || hull.num_points != wrenches.cols())
+    detail::fail("hull", "the 6-D hull of the " + std::to_string(wrenches.cols()) + " wrenches",
+                 "a hull of " + std::to_string(hull.num_points) + " points in " +
+                     std::to_string(hull.dim) + "-D");
+  GraspQuality q;
+  q.precision = wrenches.cols() ? std::sqrt(wrenches.colwise().squaredNorm().maxCoeff()) : 0.0;
+  q.rank = precise_rank(wrenches, kRankTolerance);
+  q.stage = q.rank < 6 ? DecisionStage::Degenerate : DecisionStage::FullHull;
+  fill_from_hull(hull, options, q.precision, q);
+  return q;
 }
 
 double value_function(double q_operator, double q_optimum, QualityType type) {

@@ -36,6 +36,9 @@ enum class DecisionStage : std::uint8_t {
   TorqueTest = 2,   ///< origin not strictly inside the 3-D hull of the torque parts
   ExactTest = 3,    ///< origin certified outside conv(W) by the 6-D distance test
   FullHull = 4,     ///< decided from the full hull
+  /// Decided by the polytope expanded towards its nearest facet (epsilon without the full
+  /// hull; num_facets and volume are 0 then).
+  NearestFacet = 5,
 };
 
 /// Result of one grasp evaluation; small and trivially copyable.
@@ -47,7 +50,8 @@ struct GraspQuality {
   double precision = 0.0;      ///< max |w| over W (N)
   double volume = 0.0;         ///< 6-volume of W (N^6); only with compute_volume and a hull
   /// min_k (b_k + a_k . w_ext): the radius of the largest ball around -w_ext in W when
-  /// condition 2 holds (N); NaN when not computed (no external wrench, or no hull built).
+  /// condition 2 holds (N); NaN when not computed (no external wrench, or the fast path
+  /// certified -w_ext outside W without a hull).
   double external_margin = std::numeric_limits<double>::quiet_NaN();
   int rank = 0;                ///< rank of the wrench set, 0..6
   int num_facets = 0;          ///< facets of the hull, 0 when no hull was built
@@ -59,7 +63,11 @@ struct GraspQuality {
 
 /// Evaluation method.
 enum class EvalMethod {
-  Fast,      ///< cheap necessary conditions and an exact distance test before the full hull
+  /// Cheap necessary conditions and an exact distance test reject most grasps; epsilon of
+  /// the others by a polytope expanded only towards the origin's nearest facet (the full
+  /// hull only as a numerical fallback or when compute_volume is set). Epsilon agrees with
+  /// the full hull's to 1e-12 * the wrench scale.
+  Fast,
   FullHull,  ///< always build the full hull (the reference the fast path is tested against)
 };
 
@@ -70,6 +78,7 @@ struct FastPathStats {
   std::int64_t rejected_force = 0;
   std::int64_t rejected_torque = 0;
   std::int64_t rejected_exact = 0;
+  std::int64_t nearest_facet = 0;  ///< decided by the expanding polytope (no full hull)
   std::int64_t full_hull = 0;
   std::int64_t force_closure = 0;
   void reset() { *this = FastPathStats{}; }
@@ -92,7 +101,7 @@ class GraspWorkspace {
   FastPathStats stats;
   /// The wrench point set of the last evaluation (6 x N; L1: n m columns, L-inf: m^n).
   const WrenchMatrix& wrenches() const;
-  /// The hull of the last evaluation that built one.
+  /// The hull of the last evaluation that built one (the fast path often builds none).
   const HullResult& hull() const;
 
   struct Impl;
