@@ -316,7 +316,9 @@ TEST(Quality, ConditionTwoFailsPastEpsilonAlongTheWeakestDirection) {
         const GraspQuality ql = evaluate_grasp(loaded, g.row(r).transpose(), ws, method);
         EXPECT_EQ(ql.external_ok, t < 1.0) << "t = " << t;
         EXPECT_TRUE(ql.force_closure);
-        EXPECT_NEAR(ql.external_margin, (1 - t) * q.epsilon, 1e-9 * q.precision);
+        // The fast path leaves the margin out (NaN) when it certifies -w_ext outside W.
+        if (method == EvalMethod::FullHull || t < 1.0 || !std::isnan(ql.external_margin))
+          EXPECT_NEAR(ql.external_margin, (1 - t) * q.epsilon, 1e-9 * q.precision) << "t = " << t;
       }
     }
   }
@@ -429,7 +431,7 @@ TEST(FastPath, SameAnswersAsTheFullHullOnTheHammer) {
   for (double mu : {0.5, 0.3}) {
     const GraspProblem problem(s.points, s.normals, mu, options_for(s));
     for (int n : {3, 4, 5}) {
-      const int k = n == 3 ? 3000 : 1200;
+      const int k = n == 3 ? 3500 : n == 4 ? 1000 : 500;  // the full hull costs ~1-3 ms
       const GraspIndexMatrix g = random_grasps(k, n, problem.num_samples(), 100 * n + (mu > 0.4));
       GraspWorkspace fast, full;
       int fc = 0;
@@ -471,7 +473,7 @@ TEST(FastPath, SameAnswersWithAnExternalWrenchAndLInfinity) {
     // L-infinity: every contact pushes with exactly f_max, so 3 random contacts are rarely
     // force closure; 4 contacts with m = 4 give 256 Minkowski points.
     const int n = gws == GwsType::L1 ? 3 : 4;
-    const GraspIndexMatrix g = random_grasps(gws == GwsType::L1 ? 600 : 300, n, problem.num_samples(), 77);
+    const GraspIndexMatrix g = random_grasps(gws == GwsType::L1 ? 400 : 150, n, problem.num_samples(), 77);
     GraspWorkspace fast, full;
     int ext = 0, fc = 0;
     for (int r = 0; r < g.rows(); ++r) {

@@ -124,7 +124,9 @@ def test_grasp_quality_matches_reference_and_batch(sample):
         q = gt.grasp_quality(points[grasps[r]], normals[grasps[r]], mu=0.5, torque_scale=rho,
                              center=center)
         assert q.force_closure and q.rank == 6
-        assert q.epsilon == batch.epsilon[r]
+        # grasp_quality builds the full hull (it reports the volume); the batch's fast path
+        # finds the same minimum facet by the expanding polytope.
+        assert q.epsilon == pytest.approx(batch.epsilon[r], rel=1e-9)
         # The weakest direction is a unit facet normal at distance epsilon: its support
         # value max_w a.w over the primitive wrenches equals epsilon.
         prim = ref_primitive_wrenches(points[grasps[r]], normals[grasps[r]], 0.5, 8, rho, center)

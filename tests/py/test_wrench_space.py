@@ -110,10 +110,13 @@ def test_batch_thread_independence_and_fast_equals_full():
     two = gt.evaluate_grasps(d, -d, grasps, threads=2, **kw)
     full = gt.evaluate_grasps(d, -d, grasps, threads=2, method="full_hull", **kw)
     assert 0 < one.force_closure.sum() < len(grasps)
-    for other in (two, full):
-        np.testing.assert_array_equal(one.force_closure, other.force_closure)
-        assert one.epsilon.tobytes() == other.epsilon.tobytes()
-        assert one.precision.tobytes() == other.precision.tobytes()
+    np.testing.assert_array_equal(one.force_closure, two.force_closure)
+    assert one.epsilon.tobytes() == two.epsilon.tobytes()  # bit-identical across thread counts
+    assert one.precision.tobytes() == two.precision.tobytes()
+    # The fast path against the full hull: same decisions, epsilon to 1e-12 of the scale.
+    np.testing.assert_array_equal(one.force_closure, full.force_closure)
+    np.testing.assert_allclose(one.epsilon, full.epsilon, rtol=1e-9, atol=1e-12 * one.precision.max())
+    assert one.precision.tobytes() == full.precision.tobytes()
     assert one.stats["evaluated"] == len(grasps)
     assert full.stats["full_hull"] == len(grasps) - full.stats["degenerate"]
 
