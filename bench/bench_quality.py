@@ -137,15 +137,19 @@ def render(rows, k, k_ref, repeats, quick):
         lines.append(f"| {r['n']} | {r['fc']:.1%} | {r['one']:,.0f} | {r['two']:,.0f} | "
                      f"{r['two'] / 2:,.0f} | {r['ref']:,.1f} | {r['one'] / r['ref']:,.0f}x | "
                      f"{'yes' if r['agree'] else 'NO'} |")
-    lines += ["", "Fast-path decisions (fraction of the grasps of one run):", "",
-              "| contacts | rank < 6 | force test | torque test | exact 6-D test | full hull | FC |",
-              "|---|---|---|---|---|---|---|"]
+    lines += ["", "Fast-path decisions (fraction of the grasps of one run): rejected by the rank, "
+              "the 3-D force and torque tests and the exact 6-D test (separation, or a "
+              "supporting plane through the origin); decided by the expanding polytope "
+              "(nearest facet); full-hull fallbacks.", "",
+              "| contacts | rank < 6 | force test | torque test | exact 6-D test | nearest facet | full hull | FC |",
+              "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         s = r["stats"]
         e = s["evaluated"]
         lines.append(f"| {r['n']} | {s['degenerate'] / e:.1%} | {s['rejected_force'] / e:.1%} | "
                      f"{s['rejected_torque'] / e:.1%} | {s['rejected_exact'] / e:.1%} | "
-                     f"{s['full_hull'] / e:.1%} | {s['force_closure'] / e:.1%} |")
+                     f"{s['nearest_facet'] / e:.1%} | {s['full_hull'] / e:.1%} | "
+                     f"{s['force_closure'] / e:.1%} |")
     target = rows[0]["one"] >= 50000 and rows[0]["one"] / rows[0]["ref"] >= 50
     lines += ["", f"Target (issue 3: >= 50,000 3-contact grasps/s per core and >= 50x the reference): "
               f"{'met' if target else 'NOT met'} (1 thread: {rows[0]['one']:,.0f}/s, "

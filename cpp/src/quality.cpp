@@ -15,6 +15,7 @@
 #include "min_norm_point.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/Geometry>
 #include <Eigen/QR>
 #include <Eigen/SVD>
 
@@ -43,6 +44,7 @@ FastPathStats& FastPathStats::operator+=(const FastPathStats& o) {
 struct GraspWorkspace::Impl {
   WrenchMatrix primitive;  // 6 x (n m): the primitive wrenches of the grasp
   WrenchMatrix sums;       // 6 x m^n: the L-infinity point set
+  Eigen::Matrix3Xd positions;  // 3 x n contact positions (for the contact-pair certificate)
   const WrenchMatrix* points = &primitive;  // the GWS point set of the last evaluation
   HullWorkspace hull_ws;
   HullResult hull;
@@ -167,7 +169,8 @@ struct Certificate {
 /// Which cheap test certifies that the (shifted) origin is not strictly inside the GWS (so
 /// not force closure); FullHull if none does.
 void certify_outside(const WrenchMatrix& prim, int n, int m, bool minkowski, const Wrench& shift,
-                     double scale, double boundary_tol, Certificate& c) {
+                     double scale, double boundary_tol, const Eigen::Matrix3Xd& positions,
+                     const WrenchSpaceOptions& o, Certificate& c) {
   const double margin = kSeparationMargin * scale;
   const double scale2 = scale * scale;
   c.has_simplex = false;
@@ -200,28 +203,43 @@ void certify_outside(const WrenchMatrix& prim, int n, int m, bool minkowski, con
     c.simplex = mnp.corral;
     return;
   }
-  // Converged on the origin inside a smaller corral: the origin is in the affine hull of at
-  // most 6 points, often on the boundary of W (a pair of contacts whose connecting line is in
-  // both friction cones puts all its wrenches in a hyperplane through the origin: no torque
-  // about that line). Directions u orthogonal to the corral are candidate supporting
-  // hyperplanes: eps <= h(u) = max_p u.p for every unit u, so h(+-u) <= tol / 2 certifies
-  // "not force closure" (the full hull would find min b <= h(u) < tol too).
+  // Otherwise the origin is (numerically) in the affine hull of at most 6 corral points,
+  // usually on the boundary of W. Any unit u bounds eps <= h(u) = max_p u.p, so
+  // h(u) <= tol / 2 certifies "not force closure" (the full hull finds min b <= h(u) < tol).
+  Wrench p;
+  auto certified_by = [&](const Wrench& u) {
+    const double h_plus = -full(-u, p);  // max_p u.p
+    const double h_minus = -full(u, p);  // max_p (-u).p
+    return h_plus <= 0.5 * boundary_tol || h_minus <= 0.5 * boundary_tol;
+  };
+  // Two contacts whose connecting line lies in both friction cones put all their wrenches in
+  // the hyperplane "no moment about that line" through the origin: its normal, for the line
+  // through p_i with direction d, is u = [-(d x (p_i - c)); rho d].
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 1; j < n; ++j) {
+      const Eigen::Vector3d d = positions.col(j) - positions.col(i);
+      const double len = d.norm();
+      if (!(len > 1e-9 * o.torque_scale)) continue;
+      Wrench u;
+      u.head<3>() = -(d / len).cross(positions.col(i) - o.center);
+      u.tail<3>() = o.torque_scale * d / len;
+      if (certified_by(u / u.norm())) {
+        c.stage = DecisionStage::ExactTest;
+        return;
+      }
+    }
+  // Directions orthogonal to the corral points that carry weight.
   Eigen::Matrix<double, 6, 6> C = Eigen::Matrix<double, 6, 6>::Zero();
-  const int cols = std::min(mnp.size, 6);
-  C.leftCols(cols) = mnp.corral.leftCols(cols);
+  int cols = 0;
+  for (int k = 0; k < mnp.size && cols < 6; ++k)
+    if (mnp.lambda[k] > 1e-12) C.col(cols++) = mnp.corral.col(k);
   Eigen::JacobiSVD<Eigen::Matrix<double, 6, 6>> svd(C, Eigen::ComputeFullU);
   const auto& sv = svd.singularValues();
-  for (int k = 0; k < 6; ++k) {
-    if (sv[k] > 1e-9 * sv[0]) continue;
-    const Wrench u = svd.matrixU().col(k);
-    Wrench p;
-    const double h_plus = -full(-u, p);  // max_p u.p
-    const double h_minus = full(u, p);   // min_p u.p = -max_p (-u).p
-    if (h_plus <= 0.5 * boundary_tol || -h_minus <= 0.5 * boundary_tol) {
+  for (int k = 0; k < 6; ++k)
+    if (!(sv[k] > 1e-9 * sv[0]) && certified_by(svd.matrixU().col(k))) {
       c.stage = DecisionStage::ExactTest;
       return;
     }
-  }
 }
 
 /// Distance from the (shifted) origin to the boundary of the GWS by the expanding polytope.
@@ -295,9 +313,9 @@ GraspQuality evaluate_primitive(const WrenchSpaceOptions& o, int n, GraspWorkspa
   }
   if (method == EvalMethod::Fast) {
     Certificate c1, c2;
-    certify_outside(w.primitive, n, m, minkowski, Wrench::Zero(), scale, o.relative_tolerance * scale, c1);
+    certify_outside(w.primitive, n, m, minkowski, Wrench::Zero(), scale, o.relative_tolerance * scale, w.positions, o, c1);
     if (o.has_external_wrench)
-      certify_outside(w.primitive, n, m, minkowski, o.external_wrench, scale, o.relative_tolerance * scale, c2);
+      certify_outside(w.primitive, n, m, minkowski, o.external_wrench, scale, o.relative_tolerance * scale, w.positions, o, c2);
     const bool out1 = c1.stage != DecisionStage::FullHull;
     const bool out2 = o.has_external_wrench && c2.stage != DecisionStage::FullHull;
     if (out1 && (!o.has_external_wrench || out2)) {
@@ -359,6 +377,8 @@ GraspQuality evaluate_grasp(const GraspProblem& problem, const int* indices, int
   const int m = problem.cone_edges();
   GraspWorkspace::Impl& w = ws.impl();
   w.primitive.resize(6, static_cast<Eigen::Index>(n) * m);  // no allocation once large enough
+  w.positions.resize(3, n);
+  for (int i = 0; i < n; ++i) w.positions.col(i) = problem.points().col(indices[i]);
   const double* src = problem.sample_wrenches().data();
   for (int i = 0; i < n; ++i)
     std::copy_n(src + static_cast<std::ptrdiff_t>(6) * m * indices[i], 6 * m,
@@ -452,8 +472,10 @@ ContactQuality evaluate_contacts(const Contacts& c, const WrenchSpaceOptions& op
   GraspWorkspace::Impl& w = ws.impl();
   int used = 0;
   w.primitive.resize(6, n * m);
+  w.positions.resize(3, n);
   for (Eigen::Index i = 0; i < n; ++i) {
     if (!(out.normal_forces[i] > 0)) continue;
+    w.positions.col(used) = c.positions.col(i);
     detail::append_contact_wrenches(c.positions.col(i), c.normals.col(i),
                                     c.mu[c.mu.size() == 1 ? 0 : i], out.normal_forces[i], m,
                                     options.torque_scale, options.center,
@@ -461,6 +483,7 @@ ContactQuality evaluate_contacts(const Contacts& c, const WrenchSpaceOptions& op
     ++used;
   }
   w.primitive.conservativeResize(6, used * m);
+  w.positions.conservativeResize(3, used);
   if (used == 0) {
     out.quality.stage = DecisionStage::Degenerate;
     out.quality.external_ok = !options.has_external_wrench;

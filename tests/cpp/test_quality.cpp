@@ -234,6 +234,34 @@ TEST(ForceClosure, AntipodalPairIsNeverForceClosure) {
   }
 }
 
+TEST(ForceClosure, FrictionAntipodalPairPutsTheOriginOnTheBoundary) {
+  // Cube [-1, 1]^3, mu = 0.3. Contacts at (+-1, 0, 0) pushing along -+x: their wrenches have no
+  // moment about the x axis and include opposite forces along it, so the origin is in W, on
+  // the hyperplane "moment about x = 0". The third contact at (0, 1, 0.5) pushes along -y with
+  // |f_z| <= 0.3: its moment about x is f_z - 0.5 f_y = f_z + 0.5 in [0.2, 0.8] > 0. Nothing
+  // gives a negative moment about x: not force closure, origin on the boundary (eps = 0). The
+  // fast path certifies it by the contact-pair plane, without the hull.
+  Eigen::Matrix3Xd p(3, 3), n(3, 3);
+  p << 1, -1, 0, 0, 0, 1, 0, 0, 0.5;
+  n << -1, 1, 0, 0, 0, -1, 0, 0, 0;
+  WrenchSpaceOptions o;
+  o.torque_scale = std::sqrt(3.0);
+  GraspWorkspace ws;
+  const ContactQuality full = evaluate_contacts(make_contacts(p, n, 0.3), o, ws, EvalMethod::FullHull);
+  EXPECT_FALSE(full.quality.force_closure);
+  EXPECT_EQ(full.quality.rank, 6);
+  const ContactQuality fast = evaluate_contacts(make_contacts(p, n, 0.3), o, ws, EvalMethod::Fast);
+  EXPECT_FALSE(fast.quality.force_closure);
+  EXPECT_EQ(fast.quality.stage, DecisionStage::ExactTest);
+  // Moving the third contact to z = 0 keeps the moment about x at f_z in [-0.3, 0.3]: both
+  // signs, and the grasp becomes force closure (a classic three-finger grasp of a cube).
+  p(2, 2) = 0.0;
+  const ContactQuality fc = evaluate_contacts(make_contacts(p, n, 0.3), o, ws, EvalMethod::Fast);
+  const ContactQuality fcf = evaluate_contacts(make_contacts(p, n, 0.3), o, ws, EvalMethod::FullHull);
+  EXPECT_EQ(fc.quality.force_closure, fcf.quality.force_closure);
+  EXPECT_NEAR(fc.quality.epsilon, fcf.quality.epsilon, 1e-12);
+}
+
 TEST(ForceClosure, SphereWithoutFrictionHasNoTorque) {
   // On a sphere every inward normal passes through the centre, so with mu = 0 all torques
   // about the centre vanish: rank <= 3 and never force closure, for any number of contacts.
