@@ -1,14 +1,14 @@
 // Hull benchmark (issue 2): our QuickHull against libqhull_r "Qt" and CGAL on the same point
 // sets: 6-D grasp wrench spaces (synthetic cone sets and random grasps on the YCB hammer) and
 // 3-D clouds (in a ball, on a sphere). Every set is also checked: our hull must agree with
-// qhull (hull vertices, volume, number of facet hyperplanes), and CGAL with qhull (volume,
-// vertex count), so a wrong answer is never timed silently. See bench/README.md.
+// qhull (hull vertices, volume, number of facet hyperplanes) and keep its own contract, and
+// CGAL must agree with qhull (volume, vertex count), so a wrong answer is never timed
+// silently. See bench/README.md.
 #include <grasp_tool/hull.hpp>
 
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
-#include <functional>
 #include <iostream>
 #include <sstream>
 #include <string>
@@ -111,9 +111,15 @@ struct OurHull {
   grasp_tool::HullResult res;
   grasp_tool::HullOptions like_qhull, defaults;
   OurHull() { like_qhull.compute_volume = false; }
+  std::string error;  ///< what a run threw since the caller last cleared it
   double run(const Eigen::MatrixXd& pts, const grasp_tool::HullOptions& opt) {
     const double t0 = bench::now_seconds();
-    grasp_tool::convex_hull(pts, opt, ws, res);
+    try {
+      grasp_tool::convex_hull(pts, opt, ws, res);
+    } catch (const std::exception& e) {  // reported as a mismatch, not a crash of the benchmark
+      error = e.what();
+      res = grasp_tool::HullResult{};
+    }
     return bench::now_seconds() - t0;
   }
 };
@@ -185,6 +191,7 @@ void run_row(Row& row, const std::vector<Eigen::MatrixXd>& sets, int reps, int w
     const Eigen::MatrixXd& p = sets[s];
     double best_ours = 1e300, best_ours_volume = 1e300, best_q = 1e300, best_c = 1e300;
     bench::ReferenceHull q, c;
+    ours.error.clear();
     for (int r = 0; r < reps; ++r) {
       best_ours = std::min(best_ours, ours.run(p, ours.like_qhull));
       q = bench::qhull_hull(p, "Qt");
@@ -208,7 +215,7 @@ void run_row(Row& row, const std::vector<Eigen::MatrixXd>& sets, int reps, int w
       ++row.mismatch_cgal;
       continue;
     }
-    const std::string why = compare_ours(ours.res, q, p, vol_tol);
+    const std::string why = ours.error.empty() ? compare_ours(ours.res, q, p, vol_tol) : " threw: " + ours.error;
     if (!why.empty()) {
       ++row.mismatch_ours;
       report(row.set, si, " ours:" + why);
