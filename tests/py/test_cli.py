@@ -376,3 +376,36 @@ def test_optimize_visuals_from_the_command(tmp_path):
     assert {"object", "contact_0", "cone_0", "force_0"} <= set(scene.graph.nodes_geometry)
     for page in ("viewer.html", "report.html"):
         assert not URL.search((out / page).read_text())
+
+
+def _stderr_on_a_terminal(args):
+    """Run the command with stderr on a pseudo-terminal; (exit code, stdout, terminal output)."""
+    import pty
+
+    master, slave = pty.openpty()
+    proc = subprocess.Popen([str(SCRIPT), *args], stdout=subprocess.PIPE, stderr=slave)
+    os.close(slave)
+    chunks = []
+    while True:
+        try:
+            data = os.read(master, 4096)
+        except OSError:  # EIO once the child has closed the terminal
+            break
+        if not data:
+            break
+        chunks.append(data)
+    os.close(master)
+    stdout = proc.stdout.read()
+    proc.stdout.close()
+    return proc.wait(), stdout.decode(), b"".join(chunks).decode(errors="replace")
+
+
+@needs_search
+def test_logs_and_progress_only_on_a_terminal(tmp_path):
+    args = ["optimize", "--object", "screwdriver", "--no-visuals", *FAST]
+    code, stdout, terminal = _stderr_on_a_terminal([*args, "--out", str(tmp_path / "a")])
+    assert code == 0 and "epsilon" in stdout
+    assert "[grasp-tool] loading screwdriver" in terminal and "[grasp-tool] wrote" in terminal
+    assert "epsilon" not in terminal  # results stay on stdout
+    code, stdout, terminal = _stderr_on_a_terminal([*args, "--out", str(tmp_path / "b"), "--quiet"])
+    assert code == 0 and "epsilon" in stdout and terminal == ""
