@@ -390,8 +390,11 @@ def _fresh_folder(name: str) -> Path:
 
 
 def _scene_names(name, grasps, mus) -> dict:
-    """File stems per (grasp, mu): NAME_GRASP_muMU."""
-    return {(g, m): f"{name}_{g}_mu{_mu_label(m)}" for g in grasps for m in mus}
+    """File stems per (grasp, mu): NAME_GRASP_muMU, NAME reduced to [A-Za-z0-9._-]."""
+    import re
+
+    safe = re.sub(r"[^A-Za-z0-9._-]+", "_", name).strip("._") or "object"
+    return {(g, m): f"{safe}_{g}_mu{_mu_label(m)}" for g in grasps for m in mus}
 
 
 def _planned_files(name, grasps, mus, visuals) -> list[str]:
