@@ -24,6 +24,15 @@ class InputError(Exception):
     """Bad input found by the command itself (exit code 2)."""
 
 
+def _library(call, *args, **kwargs):
+    """Call the library with the user's input: its ValueError (its documented answer to bad
+    arguments) is bad input (exit 2); a ValueError anywhere else is a bug (exit 1)."""
+    try:
+        return call(*args, **kwargs)
+    except ValueError as exc:
+        raise InputError(_one_line(exc)) from exc
+
+
 def _one_line(exc: BaseException) -> str:
     text = " ".join(str(exc).split())
     return text or type(exc).__name__
@@ -57,9 +66,8 @@ class _Group(click.Group):
             return super().invoke(ctx)
         except (click.exceptions.Exit, click.ClickException, click.Abort):
             raise
-        except (InputError, MeshError, OutputExistsError, OSError, ValueError) as exc:
-            # OSError: unreadable inputs, an output folder we may not write. ValueError: the
-            # library's documented answer to bad arguments (wrong shapes, mu < 0, ...).
+        except (InputError, MeshError, OutputExistsError, OSError) as exc:
+            # OSError: unreadable inputs, an output folder we may not write.
             click.echo(f"grasp-tool: error: {_one_line(exc)}", err=True)
             ctx.exit(EXIT_INPUT)
         except Exception as exc:  # noqa: BLE001 - the policy: any other failure is ours
@@ -240,9 +248,9 @@ def _load_object(mesh, object_name, scale, units, samples, seed):
 
     _check_object_options(mesh, object_name, scale, units)
     if object_name is not None:
-        obj = load_object(object_name, samples=samples, seed=seed)
+        obj = _library(load_object, object_name, samples=samples, seed=seed)
         return obj, object_entry(obj, name=object_name)
-    obj = load_object(mesh, scale=scale, units=units, samples=samples, seed=seed)
+    obj = _library(load_object, mesh, scale=scale, units=units, samples=samples, seed=seed)
     return obj, object_entry(obj, name=Path(mesh).stem, file=mesh, scale=scale, units=units)
 
 
@@ -424,7 +432,7 @@ def _search(obj, log, **kwargs):
         return True  # go on (False would cancel the search)
 
     try:
-        return api_optimize(obj, progress=progress, **kwargs)
+        return _library(api_optimize, obj, progress=progress, **kwargs)
     finally:
         log.close()
 
@@ -517,7 +525,7 @@ def evaluate(mesh, object_name, samples, scale, units, grasp_file, mu, grasp, ta
     if normals is None:
         normals = _surface_normals(obj, points)
     center, rho = np.asarray(obj.center_of_mass, float), float(obj.radius)
-    q = grasp_quality(points, normals, mu=mu, cone_edges=cone_edges, forces=spec["forces"],
+    q = _library(grasp_quality, points, normals, mu=mu, cone_edges=cone_edges, forces=spec["forces"],
                       torque_scale=rho, center=center)
     fc = bool(q.force_closure)
     value = _value(grasp, q, target) if fc else None

@@ -172,7 +172,11 @@ def ggl_rows(ggl, top: int) -> list[dict]:
     values = _get(ggl, "quality", "qualities")
     if indices is None or values is None:
         return []
-    indices = np.asarray(indices).reshape(len(np.asarray(values)), -1)
+    values = np.asarray(values, dtype=float).ravel()
+    indices = np.asarray(indices)
+    if len(values) == 0:
+        return []
+    indices = indices.reshape(len(values), -1)
     return [{"indices": [int(i) for i in indices[k]], "quality": number(values[k])}
             for k in range(min(top, len(indices)))]
 

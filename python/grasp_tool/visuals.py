@@ -36,8 +36,8 @@ COLORS = {
 #: Viewpoints of the PNG images: direction from the object towards the camera, in the object's
 #: principal frame (x: longest extent, y: middle, z: smallest), so the object fills the image.
 VIEWS = {
-    "front": (0.0, -0.35, 1.0),
-    "back": (0.0, -0.35, -1.0),
+    "front": (0.0, 0.35, 1.0),
+    "back": (0.0, -0.35, -1.0),  # the antipode of front: a convex object shows every point once
     "top": (0.0, 1.0, 0.15),
 }
 DEFAULT_VIEWS = ("front", "back")

@@ -276,7 +276,7 @@ def test_second_run_needs_force(tmp_path):
         assert code == 2 and "--force" in one_line_error(result.stderr)
     assert sorted(p for p in out.rglob("*") if p.is_file()) == files
     assert {p: (p.read_bytes(), p.stat().st_mtime_ns) for p in files} == before
-    assert invoke([*args, "--force"]).exit_code == 0
+    assert invoke([*args, "--force", "--no-visuals"]).exit_code == 0
     assert json.loads((out / "result.json").read_text())["created"]
 
 

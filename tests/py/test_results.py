@@ -93,6 +93,8 @@ def test_ggl_rows_keep_order_and_top():
     ggl = SimpleNamespace(indices=np.arange(12).reshape(4, 3), quality=np.array([4.0, 3.0, 2.0, 1.0]))
     rows = R.ggl_rows(ggl, top=2)
     assert rows == [{"indices": [0, 1, 2], "quality": 4.0}, {"indices": [3, 4, 5], "quality": 3.0}]
+    empty = SimpleNamespace(indices=np.zeros((0, 3), int), quality=np.zeros(0))  # nothing qualified
+    assert R.ggl_rows(empty, top=10) == [] and R.ggl_rows(None, top=10) == []
 
 
 def test_object_entry_hashes_the_file(tmp_path):
