@@ -535,7 +535,6 @@ def evaluate(mesh, object_name, samples, scale, units, grasp_file, mu, grasp, ta
         "precision": R.number(q.precision),
         "volume": R.number(q.volume),
         "rank": int(q.rank),
-        "external_ok": None if getattr(q, "external_ok", None) is None else bool(q.external_ok),
         "slipping": [bool(x) for x in np.asarray(getattr(q, "slipping", []) if getattr(q, "slipping", None) is not None else []).ravel()],
         "weakest_direction": R.vector(q.weakest_direction) if getattr(q, "weakest_direction", None) is not None else None,
     }
@@ -673,8 +672,6 @@ def _evaluate_table(doc) -> str:
              f"precision radius     {f(m['precision'])}",
              f"GWS volume           {f(m['volume'])}",
              f"GWS rank             {m['rank']}"]
-    if m["external_ok"] is not None:
-        lines.append(f"external load held   {'yes' if m['external_ok'] else 'no'}")
     if m["slipping"]:
         lines.append(f"slipping contacts    {', '.join(str(i + 1) for i, s in enumerate(m['slipping']) if s) or 'none'}")
     if m["weakest_direction"]:
@@ -684,7 +681,7 @@ def _evaluate_table(doc) -> str:
               f"isotropy {f(j['isotropy'], '.4g')}"]
     if doc["target"] is not None:
         t = doc["target"]
-        lines.append(f"value ({t['grasp']})       {f(doc['value'], '.4f')} against the target {t['quality']:.6g}"
+        lines.append(f"{'value (' + t['grasp'] + ')':<21}{f(doc['value'], '.4f')} against the target {t['quality']:.6g}"
                      + (" (1 = the optimum, > 1 beats it)" if doc["value"] is not None else ""))
     return "\n".join(lines)
 
