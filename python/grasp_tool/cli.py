@@ -361,6 +361,7 @@ def optimize(mesh, object_name, samples, scale, units, contacts, mu, grasp, stra
     parameters = {
         "contacts": contacts, "mu": list(mu), "grasp": grasps, "strategy": strategy, "seed": seed,
         "budget": budget, "threads": threads, "gws": "L1", "samples": samples,
+        "cone_edges": 8, "f_max": 1.0, "torque_scale": rho,  # the library's defaults
         "constraints": {"max_aperture": max_aperture},
     }
     files = {"result": "result.json", "report": None, "viewer": None}
