@@ -632,7 +632,16 @@ def _read_grasp_file(path, grasp, mu) -> dict:
     out["points"] = column("position", 3)
     if out["points"] is None:
         raise InputError(f"--grasp-file {path}: contacts: every contact needs a \"position\" [x, y, z]")
-    out["normals"] = column("normal", 3)
+    normals = column("normal", 3)
+    if normals is not None:
+        # Hand-written files round their numbers: accept unit normals to 1%, then normalise.
+        length = np.linalg.norm(normals, axis=1)
+        bad = np.nonzero(np.abs(length - 1.0) > 1e-2)[0]
+        if len(bad):
+            raise InputError(f"--grasp-file {path}: contact {bad[0] + 1}: 'normal' expected a unit "
+                             f"vector, got length {length[bad[0]]:.6g}")
+        normals = normals / length[:, None]
+    out["normals"] = normals
     out["forces"] = column("force", 3)
     return out
 

@@ -159,6 +159,11 @@ def _implemented(call) -> bool:
     return True
 
 
+needs_quality = pytest.mark.skipif(
+    not _implemented(lambda: grasp_tool.grasp_quality([[0, 0, 1.0], [0, 1.0, 0], [1.0, 0, 0]],
+                                                      [[0, 0, -1.0], [0, -1.0, 0], [-1.0, 0, 0]],
+                                                      mu=0.5, torque_scale=1.0)),
+    reason="grasp_tool.grasp_quality not implemented on this branch yet")
 # Until the hull (issue 2) and the search (issue 5) land on main, the runs below cannot happen.
 needs_search = pytest.mark.skipif(
     not (_implemented(lambda: grasp_tool.optimize(None))
@@ -409,3 +414,65 @@ def test_logs_and_progress_only_on_a_terminal(tmp_path):
     assert "epsilon" not in terminal  # results stay on stdout
     code, stdout, terminal = _stderr_on_a_terminal([*args, "--out", str(tmp_path / "b"), "--quiet"])
     assert code == 0 and "epsilon" in stdout and terminal == ""
+
+
+# Two contacts squeezing the built-in screwdriver's handle and one pushing on its end: a
+# force-closure grasp found by the search (seed 0), written out so this needs no search.
+HANDLE_GRASP = [
+    {"position": [0.0145, -0.0037, 0.0430], "normal": [-0.981, 0.195, 0.0]},
+    {"position": [-0.0148, 0.0022, 0.0442], "normal": [0.981, -0.195, 0.0]},
+    {"position": [0.0016, -0.0050, -0.0536], "normal": [0.0, 0.0, 1.0]},
+]
+
+
+@needs_quality
+def test_evaluate_matches_grasp_quality(tmp_path):
+    import numpy as np
+
+    contacts = [{**c, "force": f} for c, f in zip(HANDLE_GRASP, [2.0, 1.0, 1.5])]
+    grasp = tmp_path / "grasp.json"
+    grasp.write_text(json.dumps({"format": "grasp-tool-grasp", "version": 1, "mu": 0.4, "contacts": contacts,
+                                 "target": {"grasp": "power", "quality": 0.01}}))
+    result = invoke(["evaluate", "--object", "screwdriver", "--grasp-file", str(grasp), "--format", "json"])
+    assert result.exit_code == 0, result.output
+    doc = json.loads(result.stdout)
+    obj = grasp_tool.load_object("screwdriver")
+    points = [c["position"] for c in contacts]
+    normals = [list(np.asarray(c["normal"]) / np.linalg.norm(c["normal"])) for c in contacts]
+    q = grasp_tool.grasp_quality(points, normals, mu=0.4, forces=[2.0, 1.0, 1.5],
+                                 torque_scale=obj.radius, center=obj.center_of_mass)
+    m = doc["measures"]
+    assert m["force_closure"] is True and q.force_closure
+    assert (m["epsilon"], m["precision"], m["volume"], m["rank"]) == (
+        float(q.epsilon), float(q.precision), float(q.volume), int(q.rank))
+    assert m["slipping"] == [False] * 3
+    assert doc["value"] == pytest.approx(float(q.epsilon) / 0.01, rel=1e-12)
+    ell = grasp_tool.ellipsoids(np.array(points), center=obj.center_of_mass, torque_scale=obj.radius)
+    assert doc["jacobian"]["singular_values"] == [float(x) for x in ell.singular_values]
+    text = invoke(["evaluate", "--object", "screwdriver", "--grasp-file", str(grasp), "--target", "0.02"])
+    assert text.exit_code == 0 and "value (power)" in text.stdout
+    assert f"{float(q.epsilon) / 0.02:.4f}" in text.stdout
+    # Precision: V = Q_opt / Q_op.
+    result = invoke(["evaluate", "--object", "screwdriver", "--grasp-file", str(grasp), "--grasp", "precision",
+                     "--target", "1.0", "--format", "json"])
+    assert json.loads(result.stdout)["value"] == pytest.approx(1.0 / float(q.precision), rel=1e-12)
+
+
+@needs_quality
+def test_evaluate_not_force_closure_exits_3(tmp_path):
+    grasp = tmp_path / "grasp.json"
+    grasp.write_text(json.dumps({"mu": 0.0, "contacts": HANDLE_GRASP}))  # no friction: never FC
+    result = invoke(["evaluate", "--object", "screwdriver", "--grasp-file", str(grasp)])
+    assert result.exit_code == 3 and "not force closure" in one_line_error(result.stderr)
+    assert "force closure        no" in result.stdout
+    proc = run(["evaluate", "--object", "screwdriver", "--grasp-file", str(grasp)])
+    assert proc.returncode == 3
+    # A slipping measured force vector is reported.
+    forces = [[0.0, 0.0, 0.0]] * 3
+    forces[2] = [2.0, 0.0, 1.0]  # tangential 2 > mu 0.5 x normal 1
+    grasp.write_text(json.dumps({"mu": 0.5, "contacts": [{**c, "force": f} for c, f in zip(HANDLE_GRASP, forces)]}))
+    result = invoke(["evaluate", "--object", "screwdriver", "--grasp-file", str(grasp), "--format", "json"])
+    assert json.loads(result.stdout)["measures"]["slipping"][2] is True
+    grasp.write_text(json.dumps({"contacts": [{**c, "normal": [0.0, 0.0, 2.0]} for c in HANDLE_GRASP]}))
+    result = invoke(["evaluate", "--object", "screwdriver", "--grasp-file", str(grasp)])
+    assert result.exit_code == 2 and "contact 1: 'normal' expected a unit vector" in one_line_error(result.stderr)
