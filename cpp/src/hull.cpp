@@ -216,8 +216,9 @@ void write_result(Impl& w, const QuickHull<D>& qh, const Input& in, const HullOp
 }
 
 template <int D>
-void hull_full_rank(Impl& w, const Input& in, double tol, const HullOptions& options, HullResult& res) {
-  QuickHull<D> qh(w, in.data, in.stride, in.d, in.n, tol);
+void hull_full_rank(Impl& w, const Input& in, double tol, double scale, const HullOptions& options,
+                    HullResult& res) {
+  QuickHull<D> qh(w, in.data, in.stride, in.d, in.n, tol, scale);
   qh.build();
   const double angle_tol = 10.0 * options.relative_tolerance;
   if (!mark_extreme(w, qh, in, angle_tol)) {
@@ -316,12 +317,13 @@ void hull_with_tolerance(const Eigen::Ref<const Eigen::MatrixXd>& points, double
     return;
   }
   res.affine_basis.setIdentity(in.d, in.d);
+  const double scale = points.cwiseAbs().maxCoeff();
   if (in.d == 6 && !options.force_general_path)
-    hull_full_rank<6>(w, in, tol, options, res);
+    hull_full_rank<6>(w, in, tol, scale, options, res);
   else if (in.d == 3 && !options.force_general_path)
-    hull_full_rank<3>(w, in, tol, options, res);
+    hull_full_rank<3>(w, in, tol, scale, options, res);
   else
-    hull_full_rank<Eigen::Dynamic>(w, in, tol, options, res);
+    hull_full_rank<Eigen::Dynamic>(w, in, tol, scale, options, res);
 }
 
 }  // namespace

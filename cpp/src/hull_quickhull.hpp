@@ -18,6 +18,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace grasp_tool::hull_detail {
@@ -31,8 +32,9 @@ class QuickHull {
   using MMap = Eigen::Map<Vec>;
 
   QuickHull(HullWorkspace::Impl& w, const double* points, Eigen::Index stride, int d, int n,
-            double tol)
-      : w_(w), p_(points), stride_(stride), d_(dim_of<D>(d)), n_(n), tol_(tol), coplanar_(tol) {}
+            double tol, double scale)
+      : w_(w), p_(points), stride_(stride), d_(dim_of<D>(d)), n_(n), tol_(tol),
+        rounding_(8.0 * d * std::numeric_limits<double>::epsilon() * scale), coplanar_(tol) {}
 
   /// Builds the hull of the points w.ids, starting from the full-dimensional simplex
   /// w.simplex (d + 1 point ids). Throws std::runtime_error if the facet complex breaks
@@ -58,6 +60,7 @@ class QuickHull {
       for (int j = 0; j <= d; ++j)
         if (j != i) w_.verts[f * d + s++] = w_.simplex[j];
       if (!hyperplane_from_vertices(f)) throw std::runtime_error("convex_hull: degenerate initial simplex");
+      w_.err[f] = residual(f) + rounding_;
       if (orientation(f) < 0) std::swap(w_.verts[f * d], w_.verts[f * d + 1]);
     }
     for (int f = 0; f <= d; ++f)
@@ -138,6 +141,7 @@ class QuickHull {
     w_.verts.resize(std::max(w_.verts.size(), nd));
     w_.nb.resize(std::max(w_.nb.size(), nd));
     w_.offset.resize(n);
+    w_.err.resize(n);
     w_.apex_slot.resize(n);
     w_.out_head.resize(n);
     w_.furthest.resize(n);
@@ -247,6 +251,7 @@ class QuickHull {
     // 2. The cone over the horizon. New facets come from the free list as it was before this
     //    step (the visible facets are freed only at the end).
     w_.new_list.clear();
+    w_.new_parent.clear();
     if (w_.new_begin.size() < w_.vis_list.size() + 1) w_.new_begin.resize(2 * w_.vis_list.size() + 1);
     for (std::size_t i = 0; i < w_.vis_list.size(); ++i) {
       const int f = w_.vis_list[i];
@@ -267,6 +272,7 @@ class QuickHull {
             w_.nb[g * d + j] = nf;
             break;
           }
+        w_.nb[f * d + k] = nf;  // f is going: its horizon links now lead to the cone
         // dg <= -tol: p is off aff(ridge) by at least tol, so the pencil member is well
         // defined. df < 0 (f visible as coplanar) can flip it: orient by the interior point.
         const double df = w_.apex_dist[f], dg = w_.apex_dist[g];
@@ -277,8 +283,13 @@ class QuickHull {
         if (a.dot(interior_) > b) len = -len;
         a /= len;
         w_.offset[nf] = b / len;
-        if (residual(nf) > 1e-2 * tol_) refine(nf);
+        // Error on the vertices: the parents' on the ridge, plus rounding (p is exact).
+        const double alen = std::abs(len);
+        w_.err[nf] = (std::abs(df) * w_.err[g] + std::abs(dg) * w_.err[f]) / alen +
+                     rounding_ * (1.0 + (std::abs(df) + std::abs(dg)) / alen);
+        if (w_.err[nf] > 1e-2 * tol_) refine(nf);
         w_.new_list.push_back(nf);
+        w_.new_parent.push_back(f);
       }
     }
     w_.new_begin[w_.vis_list.size()] = static_cast<int>(w_.new_list.size());
@@ -319,14 +330,16 @@ class QuickHull {
   /// Recomputes the hyperplane of new facet f from its vertices when that fits them better
   /// than the pencil's (rounding accumulated over many generations of facets).
   void refine(int f) {
-    const int d = d_;
     Vec a0 = normal(f);
     const double b0 = w_.offset[f], r0 = residual(f);
-    if (!hyperplane_from_vertices(f) || residual(f) >= r0 || normal(f).dot(a0) <= 0.0) {
+    double r1 = 0.0;
+    if (!hyperplane_from_vertices(f) || (r1 = residual(f)) >= r0 || normal(f).dot(a0) <= 0.0) {
       normal_mut(f) = a0;
       w_.offset[f] = b0;
+      w_.err[f] = r0 + rounding_;
+    } else {
+      w_.err[f] = r1 + rounding_;
     }
-    (void)d;
   }
 
   /// Hash of a vertex id; ridge keys are sums of these (order-free), so it must be
@@ -341,72 +354,59 @@ class QuickHull {
     return x;
   }
 
-  /// Whether the ridge of f opposite slot s and the ridge of g opposite slot t (both
-  /// through the apex) have the same vertices.
-  bool same_ridge(int f, int s, int g, int t) const {
-    const int d = d_;
-    const int af = w_.apex_slot[f], ag = w_.apex_slot[g];
-    for (int i = 0; i < d; ++i) {
-      if (i == s || i == af) continue;
-      const int v = w_.verts[f * d + i];
-      bool found = false;
-      for (int j = 0; j < d && !found; ++j)
-        found = j != t && j != ag && w_.verts[g * d + j] == v;
-      if (!found) return false;
-    }
-    return true;
-  }
-
+  /// Joins the new facets across their ridges through the apex p. The ridge of new facet
+  /// nf (built from visible f at slot k) opposite slot s is p + sigma, sigma = f minus its
+  /// vertices a = f[s] and b = f[k]. The facets around the (d-3)-face sigma form a cycle; from
+  /// f, walk it away from the horizon ridge through visible facets (each step crosses the ridge
+  /// sigma + {b} into sigma + {b, z}, then continues opposite b) until a link leads to a new
+  /// facet: the cone facet on the other horizon ridge through sigma, which is nf's neighbour.
+  /// Visible facets' horizon links were redirected to their new facets for this.
   void link_new_facets() {
     const int d = d_;
-    const std::size_t nr = w_.new_list.size() * static_cast<std::size_t>(d - 1);
-    std::size_t size = 16;
-    while (size < 2 * nr) size *= 2;
-    if (w_.ridges.size() < size) {
-      w_.ridges.assign(size, HullWorkspace::Impl::RidgeEntry{0u, 0u, -1, -1});
-      w_.ridge_epoch = 0;
-    }
-    if (++w_.ridge_epoch == 0) {
-      for (auto& e : w_.ridges) e.stamp = 0u;
-      w_.ridge_epoch = 1;
-    }
-    const unsigned ep = w_.ridge_epoch;
-    const unsigned mask = static_cast<unsigned>(size - 1);  // a power of two within the table
-    long open = 0;
-    for (int nf : w_.new_list) {
-      const int apex = w_.apex_slot[nf];
-      unsigned m[kMaxHullDim];
-      unsigned all = 0;
-      for (int j = 0; j < d; ++j) {
-        m[j] = j == apex ? 0u : mix(w_.verts[nf * d + j]);
-        all += m[j];
-      }
+    const int nn = static_cast<int>(w_.new_list.size());
+    const int max_steps = static_cast<int>(w_.vis_list.size()) + 1;
+    for (int i = 0; i < nn; ++i) {
+      const int nf = w_.new_list[i], f = w_.new_parent[i], k = w_.apex_slot[nf];
       for (int s = 0; s < d; ++s) {
-        if (s == apex) continue;
-        const unsigned h = all - m[s];
-        unsigned idx = h & mask;
-        bool matched = false;
-        while (w_.ridges[idx].stamp == ep) {
-          auto& e = w_.ridges[idx];
-          if (e.facet >= 0 && e.hash == h && same_ridge(nf, s, e.facet, e.slot)) {
-            w_.nb[nf * d + s] = e.facet;
-            w_.nb[e.facet * d + e.slot] = nf;
-            e.facet = -1;  // consumed; the entry stays so that probing continues past it
-            matched = true;
-            --open;
+        if (s == k || w_.nb[nf * d + s] >= 0) continue;
+        int cur = f, ca = s, b = w_.verts[f * d + k];
+        for (int step = 0;; ++step) {
+          const int nx = w_.nb[cur * d + ca];
+          if (!w_.visible[nx]) {  // a new facet, built from cur at slot ca
+            const int sb = slot_of(cur, b);
+            int& back = w_.nb[nx * d + sb];
+            if (back >= 0 || step > max_steps) topology_failure();
+            back = nf;
+            w_.nb[nf * d + s] = nx;
             break;
           }
-          idx = (idx + 1) & mask;
-        }
-        if (!matched) {
-          w_.ridges[idx] = HullWorkspace::Impl::RidgeEntry{ep, h, nf, s};
-          ++open;
+          if (step > max_steps) topology_failure();
+          const int z = w_.verts[nx * d + find_slot(&w_.nb[nx * d], cur)];
+          ca = slot_of(nx, b);
+          b = z;
+          cur = nx;
         }
       }
     }
-    if (open != 0)
-      throw std::runtime_error(
-          "convex_hull: the visible region was not a topological ball (numerical failure)");
+  }
+
+  /// The slot of value v among the d entries at x (present by construction). Branch-free for
+  /// a fixed dimension: the searches in the walk are short and unpredictable.
+  int find_slot(const int* x, int v) const {
+    if (D != Eigen::Dynamic) {
+      int j = 0;
+      for (int t = 0; t < kMax; ++t) j += (x[t] == v) ? t : 0;
+      return j;
+    }
+    int j = 0;
+    while (x[j] != v) ++j;
+    return j;
+  }
+  int slot_of(int f, int v) const { return find_slot(&w_.verts[f * d_], v); }
+
+  [[noreturn]] static void topology_failure() {
+    throw std::runtime_error(
+        "convex_hull: the visible region was not a topological ball (numerical failure)");
   }
 
   HullWorkspace::Impl& w_;
@@ -415,6 +415,7 @@ class QuickHull {
   int d_;
   int n_;
   double tol_;
+  double rounding_;  // rounding error of one distance evaluation
   double coplanar_;  // a facet with p less than this below it is visible (coplanar)
   Vec interior_;
 };

@@ -14,6 +14,7 @@ struct HullWorkspace::Impl {
   // Facet pool, structure of arrays; "d per facet" arrays are indexed f * d + j.
   std::vector<double> normal;         // d per facet: unit outward normal
   std::vector<double> offset;         // b: normal . x <= b inside
+  std::vector<double> err;            // bound on |normal . v - b| over the facet's vertices
   std::vector<int> verts;             // d per facet: vertex (point) ids
   std::vector<int> nb;                // d per facet: facet across the ridge opposite verts[j]
   std::vector<int> apex_slot;         // slot of the apex in a facet made by the last cone
@@ -35,14 +36,7 @@ struct HullWorkspace::Impl {
 
   // One cone step.
   std::vector<int> vis_list, new_list, new_begin, pending;
-  struct RidgeEntry {
-    unsigned stamp;
-    unsigned hash;
-    int facet;
-    int slot;
-  };
-  std::vector<RidgeEntry> ridges;
-  unsigned ridge_epoch = 0;
+  std::vector<int> new_parent;  // the visible facet each new facet was built from
 
   // Initial simplex / affine basis (d x d, column-major), extremality test per vertex.
   std::vector<double> basis;
