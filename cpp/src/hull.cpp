@@ -127,7 +127,7 @@ bool mark_extreme(Impl& w, const QuickHull<D>& qh, const Input& in, double angle
   for (int f = 0; f < qh.pool_size(); ++f) {
     if (!qh.alive(f)) continue;
     for (int j = 0; j < d; ++j) {
-      int& s = w.flag[w.verts[f * d + j]];
+      int& s = w.flag[qh.verts(f)[j]];
       if (s < 0) s = nv++;
     }
   }
@@ -138,7 +138,7 @@ bool mark_extreme(Impl& w, const QuickHull<D>& qh, const Input& in, double angle
     if (!qh.alive(f)) continue;
     const auto a = qh.normal(f);
     for (int j = 0; j < d; ++j) {
-      const int s = w.flag[w.verts[f * d + j]];
+      const int s = w.flag[qh.verts(f)[j]];
       int& k = w.vrank[s];
       if (k == d) continue;
       double* B = &w.vbasis[std::size_t(s) * d * d];
@@ -196,13 +196,13 @@ void write_result(Impl& w, const QuickHull<D>& qh, const Input& in, const HullOp
     const int o = w.out_index[f];
     if (o < 0) continue;
     for (int j = 0; j < d; ++j) {
-      const int v = w.verts[f * d + j];
+      const int v = qh.verts(f)[j];
       res.facets[std::size_t(o) * d + j] = v;
       w.flag[v] = 1;
-      res.normals[std::size_t(o) * d + j] = w.normal[std::size_t(f) * d + j];
-      if (options.compute_neighbors) res.neighbors[std::size_t(o) * d + j] = w.out_index[w.nb[f * d + j]];
+      res.normals[std::size_t(o) * d + j] = qh.normal(f)(j);
+      if (options.compute_neighbors) res.neighbors[std::size_t(o) * d + j] = w.out_index[qh.neighbors(f)[j]];
     }
-    res.offsets[o] = w.offset[f];
+    res.offsets[o] = qh.offset(f);
     if (options.compute_volume) vol += qh.cone_volume(f);
   }
   res.vertices.clear();

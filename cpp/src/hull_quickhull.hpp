@@ -1,23 +1,29 @@
 #pragma once
 // QuickHull in R^d (Barber, Dobkin, Huhdanpaa 1996), private to the library.
 //
-// Facets live in a pool (structure of arrays in the workspace) with a free list. One step
-// takes the furthest point p of a facet's outside set, finds the facets visible from p by a
-// breadth-first walk over facet neighbours, and replaces them by the cone from p over the
-// horizon: each visible facet f with a non-visible neighbour g across the ridge opposite slot
-// k gives the new facet "f with slot k replaced by p" (which keeps the orientation of f).
+// Facets live in a pool with a free list, two records per facet in the workspace: topology
+// (vertex ids, neighbour ids, visit mark, flags, distance of the current apex; 64 bytes for
+// d = 6) and geometry (unit normal, offset, error bound; 64 bytes for d = 6), so that the walks
+// below touch one cache line per facet. One step takes the furthest point p of a facet's
+// outside set, finds the facets visible from p by a breadth-first walk over facet neighbours,
+// and replaces them by the cone from p over the horizon: each visible facet f with a
+// non-visible neighbour g across the ridge opposite slot k gives the new facet "f with slot k
+// replaced by p" (which keeps the orientation of f).
 // The new facet's hyperplane is the member of the pencil of hyperplanes through that ridge
 // (spanned by f's and g's) that contains p: with df = dist(p, f) and dg = dist(p, g),
 //     a = df a_g - dg a_f,  b = df b_g - dg b_f   (then normalised and oriented outward),
-// O(d) instead of a d x d solve (for df >= 0 > dg a positive combination of outward normals). Its residual on the facet's vertices is checked and, when rounding has accumulated,
-// the hyperplane is recomputed from the vertices. New facets are joined to each other across
-// their ridges through the apex by hashing the ridges' other d-2 vertex ids.
+// O(d) instead of a d x d solve (for df >= 0 > dg a positive combination of outward
+// normals). A bound on its error at the vertices is propagated from the parents'; when
+// rounding has accumulated the hyperplane is recomputed from the vertices. New facets are
+// joined to each other by walking around (d-3)-faces through the visible region.
 
 #include "hull_linalg.hpp"
 #include "hull_workspace.hpp"
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 
@@ -34,7 +40,10 @@ class QuickHull {
   QuickHull(HullWorkspace::Impl& w, const double* points, Eigen::Index stride, int d, int n,
             double tol, double scale)
       : w_(w), p_(points), stride_(stride), d_(dim_of<D>(d)), n_(n), tol_(tol),
-        rounding_(8.0 * d * std::numeric_limits<double>::epsilon() * scale), coplanar_(tol) {}
+        rounding_(8.0 * d * std::numeric_limits<double>::epsilon() * scale), coplanar_(tol),
+        ts_(2 * d_ + 4), gs_(d_ + 2) {
+    bind_pool();
+  }
 
   /// Builds the hull of the points w.ids, starting from the full-dimensional simplex
   /// w.simplex (d + 1 point ids). Throws std::runtime_error if the facet complex breaks
@@ -56,19 +65,20 @@ class QuickHull {
     // The d + 1 facets of the simplex: facet i omits simplex vertex i.
     for (int i = 0; i <= d; ++i) {
       const int f = alloc();
+      int* v = vmut(f);
       int s = 0;
       for (int j = 0; j <= d; ++j)
-        if (j != i) w_.verts[f * d + s++] = w_.simplex[j];
+        if (j != i) v[s++] = w_.simplex[j];
       if (!hyperplane_from_vertices(f)) throw std::runtime_error("convex_hull: degenerate initial simplex");
-      w_.err[f] = residual(f) + rounding_;
-      if (orientation(f) < 0) std::swap(w_.verts[f * d], w_.verts[f * d + 1]);
+      err(f) = residual(f) + rounding_;
+      if (orientation(f) < 0) std::swap(v[0], v[1]);
     }
     for (int f = 0; f <= d; ++f)
       for (int j = 0; j < d; ++j) {
-        const int v = w_.verts[f * d + j];
+        const int v = verts(f)[j];
         int m = 0;
         while (w_.simplex[m] != v) ++m;
-        w_.nb[f * d + j] = m;  // facet m omits simplex vertex m
+        nbmut(f)[j] = m;  // facet m omits simplex vertex m
       }
 
     // Initial outside sets: each point goes to the facet it is furthest above.
@@ -94,14 +104,17 @@ class QuickHull {
     while (!w_.pending.empty()) {
       const int f = w_.pending.back();
       w_.pending.pop_back();
-      if (!w_.alive[f] || w_.furthest[f] < 0) continue;
+      if (!alive(f) || w_.furthest[f] < 0) continue;
       add_point(f);
     }
   }
 
   int pool_size() const { return w_.pool_size; }
-  bool alive(int f) const { return w_.alive[f] != 0; }
-  CMap normal(int f) const { return CMap(w_.normal.data() + std::ptrdiff_t(f) * d_, d_); }
+  bool alive(int f) const { return (flags(f) & kAlive) != 0; }
+  const int* verts(int f) const { return T_ + std::ptrdiff_t(f) * ts_; }
+  const int* neighbors(int f) const { return T_ + std::ptrdiff_t(f) * ts_ + d_; }
+  CMap normal(int f) const { return CMap(G_ + std::ptrdiff_t(f) * gs_, d_); }
+  double offset(int f) const { return G_[std::ptrdiff_t(f) * gs_ + d_]; }
   CMap pt(int i) const { return CMap(p_ + std::ptrdiff_t(i) * stride_, d_); }
   const Vec& interior() const { return interior_; }
 
@@ -109,47 +122,95 @@ class QuickHull {
   double orientation(int f) const {
     const int d = d_;
     double m[kMaxHullDim * kMaxHullDim];
-    const int* v = &w_.verts[f * d];
-    for (int j = 0; j < d; ++j) m[j] = w_.normal[f * d + j];
+    const int* v = verts(f);
+    for (int j = 0; j < d; ++j) m[j] = normal(f)(j);
     for (int r = 1; r < d; ++r)
       for (int j = 0; j < d; ++j) m[r * d + j] = pt(v[r])(j) - pt(v[0])(j);
     return determinant<D>(m, d);
   }
 
-  /// d! times the volume of the simplex (interior point, facet f).
+  /// d! times the volume of the simplex (interior point, facet f): its height h = b - a.c
+  /// times (d-1)! times the facet's (d-1)-volume, which is that of its projection along the
+  /// axis i where |a_i| is largest, divided by |a_i| (a (d-1) x (d-1) determinant, not d x d).
   double cone_volume(int f) const {
     const int d = d_;
+    const auto a = normal(f);
+    int i = 0;
+    for (int j = 1; j < d; ++j)
+      if (std::abs(a(j)) > std::abs(a(i))) i = j;
     double m[kMaxHullDim * kMaxHullDim];
-    const int* v = &w_.verts[f * d];
-    for (int r = 0; r < d; ++r)
-      for (int j = 0; j < d; ++j) m[r * d + j] = pt(v[r])(j) - interior_(j);
-    return std::abs(determinant<D>(m, d));
+    const int* v = verts(f);
+    for (int r = 1; r < d; ++r)
+      for (int j = 0, c = 0; j < d; ++j)
+        if (j != i) m[(r - 1) * (d - 1) + c++] = pt(v[r])(j) - pt(v[0])(j);
+    constexpr int Dm1 = D == Eigen::Dynamic ? Eigen::Dynamic : D - 1;
+    const double h = offset(f) - a.dot(interior_);
+    return std::abs(h * determinant<Dm1>(m, d - 1) / a(i));
   }
 
-  double distance(int f, int q) const { return normal(f).dot(pt(q)) - w_.offset[f]; }
+  double distance(int f, int q) const { return normal(f).dot(pt(q)) - offset(f); }
 
  private:
-  MMap normal_mut(int f) { return MMap(w_.normal.data() + std::ptrdiff_t(f) * d_, d_); }
+  static constexpr int kVisible = 1, kAlive = 2;
+
+  // Topology record: verts[d], nb[d], mark, flags | apex_slot << 8, apex distance (a double
+  // in two ints, accessed by memcpy).
+  int* vmut(int f) { return T_ + std::ptrdiff_t(f) * ts_; }
+  int* nbmut(int f) { return T_ + std::ptrdiff_t(f) * ts_ + d_; }
+  int nb(int f, int j) const { return T_[std::ptrdiff_t(f) * ts_ + d_ + j]; }
+  unsigned& mark(int f) { return reinterpret_cast<unsigned&>(T_[std::ptrdiff_t(f) * ts_ + 2 * d_]); }
+  int flags(int f) const { return T_[std::ptrdiff_t(f) * ts_ + 2 * d_ + 1]; }
+  int& flags_mut(int f) { return T_[std::ptrdiff_t(f) * ts_ + 2 * d_ + 1]; }
+  bool visible(int f) const { return (flags(f) & kVisible) != 0; }
+  int apex_slot(int f) const { return flags(f) >> 8; }
+  double apex_dist(int f) const {
+    double x;
+    std::memcpy(&x, T_ + std::ptrdiff_t(f) * ts_ + 2 * d_ + 2, sizeof x);
+    return x;
+  }
+  void set_apex_dist(int f, double x) { std::memcpy(T_ + std::ptrdiff_t(f) * ts_ + 2 * d_ + 2, &x, sizeof x); }
+  // Geometry record: normal[d], offset, error bound.
+  MMap normal_mut(int f) { return MMap(G_ + std::ptrdiff_t(f) * gs_, d_); }
+  double& offset_mut(int f) { return G_[std::ptrdiff_t(f) * gs_ + d_]; }
+  double& err(int f) { return G_[std::ptrdiff_t(f) * gs_ + d_ + 1]; }
+
+  /// Records start on 64-byte boundaries (the buffers carry 64 bytes of slack for that).
+  void bind_pool() {
+    auto align = [](auto* p) {
+      const std::uintptr_t a = reinterpret_cast<std::uintptr_t>(p);
+      return reinterpret_cast<decltype(p)>((a + 63) & ~std::uintptr_t(63));
+    };
+    T_ = w_.topo.empty() ? nullptr : align(w_.topo.data());
+    G_ = w_.geo.empty() ? nullptr : align(w_.geo.data());
+    // Bounded by every per-facet buffer: a workspace used in another dimension before has
+    // records of another size.
+    capacity_ = w_.topo.empty() ? 0
+                                : static_cast<int>(std::min({(w_.topo.size() - 16) / ts_,
+                                                             (w_.geo.size() - 8) / gs_,
+                                                             w_.out_head.size()}));
+  }
 
   void reserve_pool(int nf) {
-    if (static_cast<int>(w_.offset.size()) >= nf &&
-        w_.normal.size() >= std::size_t(nf) * static_cast<std::size_t>(d_))
-      return;
-    const std::size_t n = std::max<std::size_t>(nf, 2 * w_.offset.size());
-    const std::size_t nd = n * static_cast<std::size_t>(d_);
-    w_.normal.resize(std::max(w_.normal.size(), nd));
-    w_.verts.resize(std::max(w_.verts.size(), nd));
-    w_.nb.resize(std::max(w_.nb.size(), nd));
-    w_.offset.resize(n);
-    w_.err.resize(n);
-    w_.apex_slot.resize(n);
-    w_.out_head.resize(n);
-    w_.furthest.resize(n);
-    w_.furthest_dist.resize(n);
-    w_.mark.resize(n, 0u);
-    w_.apex_dist.resize(n);
-    w_.visible.resize(n);
-    w_.alive.resize(n);
+    if (nf <= capacity_) return;
+    const std::size_t n = std::max<std::size_t>(nf, 2 * std::size_t(capacity_));
+    // Keep the records of the facets built so far (alloc grows the pool mid-build).
+    const std::size_t used = std::size_t(w_.pool_size);
+    std::vector<int> topo(n * ts_ + 16);
+    std::vector<double> geo(n * gs_ + 8);
+    if (used > 0) {
+      int* t = topo.data() + ((64 - reinterpret_cast<std::uintptr_t>(topo.data()) % 64) % 64) / 4;
+      double* g = geo.data() + ((64 - reinterpret_cast<std::uintptr_t>(geo.data()) % 64) % 64) / 8;
+      std::memcpy(t, T_, used * ts_ * sizeof(int));
+      std::memcpy(g, G_, used * gs_ * sizeof(double));
+    }
+    w_.topo.swap(topo);
+    w_.geo.swap(geo);
+    if (w_.out_head.size() < n) {
+      w_.out_head.resize(n);
+      w_.furthest.resize(n);
+      w_.furthest_dist.resize(n);
+    }
+    bind_pool();
   }
 
   int alloc() {
@@ -158,18 +219,15 @@ class QuickHull {
       f = w_.free_ids.back();
       w_.free_ids.pop_back();
     } else {
-      f = w_.pool_size++;
-      if (f >= static_cast<int>(w_.offset.size()) ||
-          std::size_t(f + 1) * static_cast<std::size_t>(d_) > w_.normal.size())
-        reserve_pool(f + 1);
+      f = w_.pool_size;
+      if (f + 1 > capacity_) reserve_pool(f + 1);
+      ++w_.pool_size;
     }
     w_.out_head[f] = -1;
     w_.furthest[f] = -1;
     w_.furthest_dist[f] = 0.0;
-    w_.alive[f] = 1;
-    w_.visible[f] = 0;
-    w_.apex_slot[f] = -1;
-    w_.mark[f] = 0;
+    flags_mut(f) = kAlive;
+    mark(f) = 0;
     return f;
   }
 
@@ -186,7 +244,7 @@ class QuickHull {
   bool hyperplane_from_vertices(int f) {
     const int d = d_;
     double m[kMaxHullDim * kMaxHullDim];
-    const int* v = &w_.verts[f * d];
+    const int* v = verts(f);
     for (int r = 1; r < d; ++r)
       for (int j = 0; j < d; ++j) m[(r - 1) * d + j] = pt(v[r])(j) - pt(v[0])(j);
     double x[kMaxHullDim];
@@ -201,20 +259,19 @@ class QuickHull {
       a = -a;
       b = -b;
     }
-    w_.offset[f] = b;
+    offset_mut(f) = b;
     return true;
   }
 
   double residual(int f) const {
-    const int d = d_;
     double r = 0.0;
-    for (int j = 0; j < d; ++j) r = std::max(r, std::abs(distance(f, w_.verts[f * d + j])));
+    for (int j = 0; j < d_; ++j) r = std::max(r, std::abs(distance(f, verts(f)[j])));
     return r;
   }
 
   void next_epoch() {
     if (++w_.epoch == 0) {  // wrapped: clear the marks once
-      std::fill(w_.mark.begin(), w_.mark.end(), 0u);
+      for (int f = 0; f < capacity_; ++f) mark(f) = 0;
       w_.epoch = 1;
     }
   }
@@ -230,21 +287,26 @@ class QuickHull {
     //    tol off the affine hull of every horizon ridge (no flat new facet).
     next_epoch();
     const unsigned ep = w_.epoch;
+    const auto P = pt(p);
     w_.vis_list.clear();
     w_.vis_list.push_back(f0);
-    w_.mark[f0] = ep;
-    w_.visible[f0] = 1;
-    w_.apex_dist[f0] = w_.furthest_dist[f0];
+    mark(f0) = ep;
+    flags_mut(f0) |= kVisible;
+    set_apex_dist(f0, w_.furthest_dist[f0]);
     for (std::size_t i = 0; i < w_.vis_list.size(); ++i) {
       const int f = w_.vis_list[i];
       for (int j = 0; j < d; ++j) {
-        const int g = w_.nb[f * d + j];
-        if (w_.mark[g] == ep) continue;
-        w_.mark[g] = ep;
-        const double dist = distance(g, p);
-        w_.apex_dist[g] = dist;
-        w_.visible[g] = dist > -coplanar_;
-        if (dist > -coplanar_) w_.vis_list.push_back(g);
+        const int g = nb(f, j);
+        if (mark(g) == ep) continue;
+        mark(g) = ep;
+        const double dist = normal(g).dot(P) - offset(g);
+        set_apex_dist(g, dist);
+        if (dist > -coplanar_) {
+          flags_mut(g) |= kVisible;
+          w_.vis_list.push_back(g);
+        } else {
+          flags_mut(g) &= ~kVisible;
+        }
       }
     }
 
@@ -257,37 +319,37 @@ class QuickHull {
       const int f = w_.vis_list[i];
       w_.new_begin[i] = static_cast<int>(w_.new_list.size());
       for (int k = 0; k < d; ++k) {
-        const int g = w_.nb[f * d + k];
-        if (w_.visible[g]) continue;
-        const int nf = alloc();
+        const int g = nb(f, k);
+        if (visible(g)) continue;
+        const int nf = alloc();  // may move the pool: no record pointers held across it
+        int* v = vmut(nf);
+        int* n = nbmut(nf);
+        const int* fv = verts(f);
         for (int j = 0; j < d; ++j) {
-          w_.verts[nf * d + j] = w_.verts[f * d + j];
-          w_.nb[nf * d + j] = -1;
+          v[j] = fv[j];
+          n[j] = -1;
         }
-        w_.verts[nf * d + k] = p;
-        w_.apex_slot[nf] = k;
-        w_.nb[nf * d + k] = g;
-        for (int j = 0; j < d; ++j)
-          if (w_.nb[g * d + j] == f) {
-            w_.nb[g * d + j] = nf;
-            break;
-          }
-        w_.nb[f * d + k] = nf;  // f is going: its horizon links now lead to the cone
+        v[k] = p;
+        flags_mut(nf) = kAlive | (k << 8);
+        mark(nf) = ep;  // marked and not visible: a link into the cone
+        n[k] = g;
+        nbmut(g)[find_slot(neighbors(g), f)] = nf;
+        nbmut(f)[k] = nf;  // f is going: its horizon links now lead to the cone
         // dg <= -tol: p is off aff(ridge) by at least tol, so the pencil member is well
         // defined. df < 0 (f visible as coplanar) can flip it: orient by the interior point.
-        const double df = w_.apex_dist[f], dg = w_.apex_dist[g];
+        const double df = apex_dist(f), dg = apex_dist(g);
         MMap a = normal_mut(nf);
         a = df * normal(g) - dg * normal(f);
-        double b = df * w_.offset[g] - dg * w_.offset[f];
+        const double b = df * offset(g) - dg * offset(f);
         double len = a.norm();
         if (a.dot(interior_) > b) len = -len;
         a /= len;
-        w_.offset[nf] = b / len;
+        offset_mut(nf) = b / len;
         // Error on the vertices: the parents' on the ridge, plus rounding (p is exact).
         const double alen = std::abs(len);
-        w_.err[nf] = (std::abs(df) * w_.err[g] + std::abs(dg) * w_.err[f]) / alen +
-                     rounding_ * (1.0 + (std::abs(df) + std::abs(dg)) / alen);
-        if (w_.err[nf] > 1e-2 * tol_) refine(nf);
+        err(nf) = (std::abs(df) * err(g) + std::abs(dg) * err(f)) / alen +
+                  rounding_ * (1.0 + (std::abs(df) + std::abs(dg)) / alen);
+        if (err(nf) > 1e-2 * tol_) refine(nf);
         w_.new_list.push_back(nf);
         w_.new_parent.push_back(f);
       }
@@ -313,7 +375,7 @@ class QuickHull {
         }
         q = nq;
       }
-      w_.alive[f] = 0;
+      flags_mut(f) = 0;  // dead
       w_.free_ids.push_back(f);
     }
     for (int nf : w_.new_list)
@@ -331,27 +393,15 @@ class QuickHull {
   /// than the pencil's (rounding accumulated over many generations of facets).
   void refine(int f) {
     Vec a0 = normal(f);
-    const double b0 = w_.offset[f], r0 = residual(f);
+    const double b0 = offset(f), r0 = residual(f);
     double r1 = 0.0;
     if (!hyperplane_from_vertices(f) || (r1 = residual(f)) >= r0 || normal(f).dot(a0) <= 0.0) {
       normal_mut(f) = a0;
-      w_.offset[f] = b0;
-      w_.err[f] = r0 + rounding_;
+      offset_mut(f) = b0;
+      err(f) = r0 + rounding_;
     } else {
-      w_.err[f] = r1 + rounding_;
+      err(f) = r1 + rounding_;
     }
-  }
-
-  /// Hash of a vertex id; ridge keys are sums of these (order-free), so it must be
-  /// non-linear, or keys would only depend on the sum of the ids.
-  static unsigned mix(int v) {
-    unsigned x = static_cast<unsigned>(v) * 0x9E3779B9u;
-    x ^= x >> 16;
-    x *= 0x85EBCA6Bu;
-    x ^= x >> 13;
-    x *= 0xC2B2AE35u;
-    x ^= x >> 16;
-    return x;
   }
 
   /// Joins the new facets across their ridges through the apex p. The ridge of new facet
@@ -366,23 +416,28 @@ class QuickHull {
     const int nn = static_cast<int>(w_.new_list.size());
     const int max_steps = static_cast<int>(w_.vis_list.size()) + 1;
     for (int i = 0; i < nn; ++i) {
-      const int nf = w_.new_list[i], f = w_.new_parent[i], k = w_.apex_slot[nf];
+      const int nf = w_.new_list[i], f = w_.new_parent[i], k = apex_slot(nf);
       for (int s = 0; s < d; ++s) {
-        if (s == k || w_.nb[nf * d + s] >= 0) continue;
-        int cur = f, ca = s, b = w_.verts[f * d + k];
+        if (s == k || nb(nf, s) >= 0) continue;
+        const int n0 = nb(f, s);
+        if (!visible(n0)) {  // f's slot s is on the horizon too: the neighbour is its cone facet
+          nbmut(n0)[k] = nf;
+          nbmut(nf)[s] = n0;
+          continue;
+        }
+        int cur = f, ca = s, b = verts(f)[k];
         for (int step = 0;; ++step) {
-          const int nx = w_.nb[cur * d + ca];
-          if (!w_.visible[nx]) {  // a new facet, built from cur at slot ca
-            const int sb = slot_of(cur, b);
-            int& back = w_.nb[nx * d + sb];
+          const int nx = nb(cur, ca);
+          if (!visible(nx)) {  // a new facet, built from cur at slot ca
+            int& back = nbmut(nx)[find_slot(verts(cur), b)];
             if (back >= 0 || step > max_steps) topology_failure();
             back = nf;
-            w_.nb[nf * d + s] = nx;
+            nbmut(nf)[s] = nx;
             break;
           }
           if (step > max_steps) topology_failure();
-          const int z = w_.verts[nx * d + find_slot(&w_.nb[nx * d], cur)];
-          ca = slot_of(nx, b);
+          const int z = verts(nx)[find_slot(neighbors(nx), cur)];
+          ca = find_slot(verts(nx), b);
           b = z;
           cur = nx;
         }
@@ -402,7 +457,6 @@ class QuickHull {
     while (x[j] != v) ++j;
     return j;
   }
-  int slot_of(int f, int v) const { return find_slot(&w_.verts[f * d_], v); }
 
   [[noreturn]] static void topology_failure() {
     throw std::runtime_error(
@@ -417,6 +471,10 @@ class QuickHull {
   double tol_;
   double rounding_;  // rounding error of one distance evaluation
   double coplanar_;  // a facet with p less than this below it is visible (coplanar)
+  int ts_, gs_;      // record sizes in ints and doubles
+  int* T_ = nullptr;
+  double* G_ = nullptr;
+  int capacity_ = 0;
   Vec interior_;
 };
 

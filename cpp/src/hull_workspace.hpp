@@ -11,20 +11,12 @@
 namespace grasp_tool {
 
 struct HullWorkspace::Impl {
-  // Facet pool, structure of arrays; "d per facet" arrays are indexed f * d + j.
-  std::vector<double> normal;         // d per facet: unit outward normal
-  std::vector<double> offset;         // b: normal . x <= b inside
-  std::vector<double> err;            // bound on |normal . v - b| over the facet's vertices
-  std::vector<int> verts;             // d per facet: vertex (point) ids
-  std::vector<int> nb;                // d per facet: facet across the ridge opposite verts[j]
-  std::vector<int> apex_slot;         // slot of the apex in a facet made by the last cone
+  // Facet pool: two interleaved records per facet (hull_quickhull.hpp), then per-facet arrays.
+  std::vector<int> topo;              // vertex ids, neighbour ids, mark, flags, apex distance
+  std::vector<double> geo;            // unit outward normal, offset b, error bound
   std::vector<int> out_head;          // head of the facet's outside-set list (-1: empty)
   std::vector<int> furthest;          // furthest outside point (-1: none)
   std::vector<double> furthest_dist;  // its distance
-  std::vector<unsigned> mark;         // == epoch: visited in the current visibility search
-  std::vector<double> apex_dist;      // distance of the current apex (valid when marked)
-  std::vector<unsigned char> visible; // visible from the current apex (valid when marked)
-  std::vector<unsigned char> alive;
   std::vector<int> free_ids;
   int pool_size = 0;
   unsigned epoch = 0;

@@ -30,7 +30,7 @@ void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
-#if defined(__GLIBC__)
+#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__)  // ASan has its own malloc
 extern "C" {
 void* __libc_malloc(std::size_t);
 void* __libc_calloc(std::size_t, std::size_t);
@@ -301,6 +301,28 @@ TEST(Hull, NoAllocationAfterWarmUp) {
   std::vector<int>* v = new std::vector<int>(1000);
   delete v;
   EXPECT_GE(g_allocations.load() - c0, 2);
+}
+
+TEST(Hull, WorkspaceReusedAcrossDimensionsAndSizes) {
+  // Buffers laid out for one dimension are reused by another: results must equal those of
+  // a fresh workspace.
+  std::mt19937 rng(19);
+  HullWorkspace ws;
+  HullResult res;
+  for (int t = 0; t < 60; ++t) {
+    const int d = 2 + static_cast<int>(rng() % 7);
+    const int n = d + 1 + static_cast<int>(rng() % (t % 3 == 0 && d <= 3 ? 3000 : 60));
+    const MatrixXd P = t % 4 == 0 ? hull_test::on_sphere(d, n, rng)
+                       : t % 4 == 1 ? hull_test::grasp_wrenches(3 + t % 5, 8, 0.5, rng)
+                                    : hull_test::in_ball(d, n, rng);
+    convex_hull(P, HullOptions{}, ws, res);
+    const HullResult fresh = convex_hull(P);
+    EXPECT_EQ(res.vertices, fresh.vertices);
+    EXPECT_EQ(res.facets, fresh.facets);
+    EXPECT_EQ(res.neighbors, fresh.neighbors);
+    EXPECT_EQ(res.volume, fresh.volume);
+    if (d <= 4) hull_test::expect_valid_hull(P, res);
+  }
 }
 
 TEST(Hull, OneWorkspacePerThread) {
