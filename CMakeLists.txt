@@ -35,6 +35,8 @@ add_library(grasp_tool STATIC
   cpp/src/sampling.cpp
   cpp/src/builtin_objects.cpp
   cpp/src/search.cpp
+  cpp/src/search_paper.cpp
+  cpp/src/search_default.cpp
 )
 add_library(grasp_tool::grasp_tool ALIAS grasp_tool)
 target_include_directories(grasp_tool PUBLIC

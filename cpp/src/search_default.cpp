@@ -1,0 +1,837 @@
+// The default strategy: a random seeding GGL, then independent iterated local searches
+// from its best distinct rows. Each local search moves one contact at a time to the best
+// allowed sample of the whole surface for the other contacts fixed (an exact best
+// response), and escapes a local optimum by kicking one or two contacts (to a random
+// sample, or a few steps along the kNN graph) from the best grasp it knows.
+//
+// The best response is cheap because most candidates are decided without an evaluation
+// by a support-function bound (DESIGN.md section 6, branch and bound): a ball of radius
+// eps around the origin inside W means h_W(u) >= eps for every unit u, and
+// h_W(u) = max_i max_j u . w_ij (L1) or sum_i max_j u . w_ij (L-infinity). Each task keeps
+// a set of directions (the 12 coordinate axes, then the weakest-facet normals of grasps it
+// evaluates) with the support of every sample along each, so the bound of a candidate is
+// |directions| max operations. For precision under L1 the measure itself is the largest
+// per-sample wrench norm of the contacts, so candidates are ranked exactly and only their
+// force closure needs an evaluation.
+//
+// Determinism: tasks (seeding and local) are fixed in number and budget, each uses its own
+// random stream (seed, phase, task) and its own workspace, and results are reduced in task
+// order, so the result does not depend on the thread count or scheduling.
+#include "search_detail.hpp"
+
+#include <omp.h>
+
+#include <Eigen/Eigenvalues>
+
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <functional>
+#include <mutex>
+
+namespace grasp_tool::detail {
+namespace {
+
+constexpr int kSeedTasks = 32;
+constexpr int kSeedKeep = 16;       // rows kept per seeding task
+constexpr int kLearned = 64;  // learned direction slots per local-search task
+constexpr int kKeptOptima = 8;      // local optima per task offered to the GGL
+constexpr double kNovelDirection = 0.999;
+
+/// Lexicographic objective, larger is better. Power: (eps, 0). Precision L1:
+/// (-precision, -sum of the contacts' wrench norms), the second term breaking the plateaus
+/// where only the worst contact matters.
+struct Key {
+  double a = -std::numeric_limits<double>::infinity();
+  double b = 0.0;
+};
+inline bool better(const Key& x, const Key& y) { return x.a > y.a || (x.a == y.a && x.b > y.b); }
+
+/// The state shared read-only by all tasks.
+struct Shared {
+  const SearchProblem* problem = nullptr;
+  GraspType type = GraspType::Power;
+  bool linf = false;
+  bool exact_precision = false;  // precision under L1: ranked exactly from wrench norms
+  int K = 0, n = 0, m = 0;
+  std::vector<Wrench> base_dirs;
+  std::vector<double> base_support;  // K x base_dirs, column-major
+};
+
+/// Support of every sample along u: out[k] = max_j u . w_kj.
+void sample_support(const Shared& sh, const Wrench& u, Eigen::RowVectorXd& buf, double* out) {
+  const WrenchMatrix& W = sh.problem->grasp_problem().sample_wrenches();
+  buf.noalias() = u.transpose() * W;
+  const Eigen::Map<const Eigen::MatrixXd> M(buf.data(), sh.m, sh.K);
+  Eigen::Map<Eigen::RowVectorXd>(out, sh.K) = M.colwise().maxCoeff();
+}
+
+Key exact_key(const Shared& sh, const GraspQuality& q, const int* idx) {
+  Key k;
+  if (!qualifies(q)) return k;
+  if (sh.type == GraspType::Power) {
+    k.a = q.epsilon;
+  } else if (sh.exact_precision) {
+    double mx = 0, sum = 0;
+    for (int i = 0; i < sh.n; ++i) {
+      const double p = sh.problem->sample_wrench_norm(idx[i]);
+      mx = std::max(mx, p);
+      sum += p;
+    }
+    k.a = -mx;
+    k.b = -sum;
+  } else {
+    k.a = -q.precision;
+  }
+  return k;
+}
+
+/// A direction u with small (ideally negative) support h_W(u) for a wrench set that is not
+/// force closure: u = -x / |x| for x the point of conv(W) nearest the origin, by Gilbert's
+/// algorithm (a few hundred cheap steps; any u gives a valid bound, a good one cuts more).
+/// Returns false when x is (numerically) the origin.
+bool separating_direction(const Eigen::Ref<const WrenchMatrix>& W, Wrench& u) {
+  const Eigen::Index N = W.cols();
+  if (N == 0) return false;
+  Wrench x = W.col(0);
+  const double scale = W.colwise().norm().maxCoeff();
+  for (int it = 0; it < 200; ++it) {
+    Eigen::Index j = 0;
+    (W.transpose() * x).minCoeff(&j);
+    const Wrench d = W.col(j) - x;
+    const double gap = -x.dot(d);  // x.x - w_j.x >= |x| * (|x| - dist) / ...
+    if (gap <= 1e-12 * scale * scale) break;
+    const double t = std::min(1.0, gap / d.squaredNorm());
+    x += t * d;
+  }
+  const double len = x.norm();
+  if (!(len > 1e-9 * scale)) return false;
+  u = -x / len;
+  return true;
+}
+
+/// Per-thread buffers of a local search: evaluation workspace, direction slots with the
+/// support of every sample, candidate heap.
+struct LocalWorkspace {
+  GraspWorkspace ws;
+  std::vector<Wrench> dirs;
+  std::vector<std::int64_t> ids;  // id of the direction in each slot (increasing)
+  std::vector<double> support;    // K x kMaxDirections, column-major
+  std::int64_t next_id = 0;
+  int next_replace = 0;
+  int max_dirs = 0;
+  Eigen::RowVectorXd buf;
+  std::vector<double> fixed;      // per slot: combined support of the fixed contacts
+  struct Candidate {
+    double bound;
+    double bound_b;
+    int k;
+    int k2;             // second moving contact's sample, -1 for a one-contact move
+    std::int64_t seen;  // largest direction id included in the bound
+  };
+  std::vector<Candidate> heap;
+  std::vector<int> grasp;
+  std::vector<int> order;
+  std::vector<int> list_a, list_b;
+  // Directions specific to one best response: +-the weakest singular directions of the
+  // fixed contacts' wrenches (for n = 3 their null space: the moment about the line through
+  // the two fixed contacts, which they cannot resist, so the moving contact must).
+  static constexpr int kExtra = 4;
+  int num_extra = 0;
+  Wrench extra[kExtra];
+  double extra_fixed[kExtra];
+  std::vector<double> extra_support;  // K x kExtra
+  WrenchMatrix fixed_wrenches;
+
+  void reset(const Shared& sh) {
+    dirs = sh.base_dirs;
+    ids.resize(dirs.size());
+    for (std::size_t s = 0; s < ids.size(); ++s) ids[s] = static_cast<std::int64_t>(s);
+    next_id = static_cast<std::int64_t>(dirs.size());
+    next_replace = static_cast<int>(dirs.size());
+    max_dirs = static_cast<int>(dirs.size()) + kLearned;
+    support.resize(static_cast<std::size_t>(sh.K) * static_cast<std::size_t>(max_dirs));
+    std::copy(sh.base_support.begin(), sh.base_support.end(), support.begin());
+    fixed.resize(static_cast<std::size_t>(max_dirs));
+    grasp.resize(static_cast<std::size_t>(sh.n));
+    extra_support.resize(static_cast<std::size_t>(sh.K) * kExtra);
+    num_extra = 0;
+  }
+  const double* column(int s, int K) const { return support.data() + static_cast<std::ptrdiff_t>(s) * K; }
+
+  /// Adds u when no slot is within kNovelDirection of it; returns the slot or -1.
+  int add_direction(const Shared& sh, const Wrench& u) {
+    if (!(u.squaredNorm() > 0.5)) return -1;
+    for (const Wrench& d : dirs)
+      if (d.dot(u) > kNovelDirection) return -1;
+    int slot;
+    if (static_cast<int>(dirs.size()) < max_dirs) {
+      slot = static_cast<int>(dirs.size());
+      dirs.push_back(u);
+      ids.push_back(next_id);
+    } else {  // replace the oldest learned direction, keep the base ones
+      const int base = static_cast<int>(sh.base_dirs.size());
+      slot = next_replace;
+      next_replace = base + (next_replace + 1 - base) % (max_dirs - base);
+      dirs[static_cast<std::size_t>(slot)] = u;
+      ids[static_cast<std::size_t>(slot)] = next_id;
+    }
+    ++next_id;
+    sample_support(sh, u, buf, support.data() + static_cast<std::ptrdiff_t>(slot) * sh.K);
+    return slot;
+  }
+};
+
+/// Outcome of a task.
+struct TaskResult {
+  std::vector<GraspRecord> optima;  // qualifying local optima, best first (<= kKeptOptima)
+  std::int64_t evaluations = 0, force_closure = 0, pruned = 0;
+  std::vector<Wrench> learned;  // directions the task learned (for the global phase)
+  std::exception_ptr error;
+};
+
+class LocalSearch {
+ public:
+  LocalSearch(const Shared& sh, LocalWorkspace& lw, RunControl& control, Rng& rng,
+              std::int64_t budget, bool master, TaskResult& out)
+      : sh_(sh), p_(*sh.problem), lw_(lw), control_(control), rng_(rng), budget_(budget),
+        master_(master), out_(out) {}
+
+  void run(std::vector<int> start, const GraspQuality* start_quality) {
+    cur_ = std::move(start);
+    failed_single_.assign(static_cast<std::size_t>(sh_.n), -1);
+    if (start_quality) {
+      cur_q_ = *start_quality;
+    } else {
+      cur_q_ = evaluate(cur_.data());
+    }
+    cur_key_ = exact_key(sh_, cur_q_, cur_.data());
+    learn(cur_q_, [](int) {});
+    best_ = cur_;
+    best_q_ = cur_q_;
+    best_key_ = cur_key_;
+    while (!exhausted()) {
+      // A move is retried only when the grasp changed since it last failed.
+      bool improved = false;
+      const int first = rng_.below(sh_.n);
+      for (int t = 0; t < sh_.n && !exhausted(); ++t) {
+        const int i = (first + t) % sh_.n;
+        if (failed_single_[static_cast<std::size_t>(i)] == version_) continue;
+        if (best_response(i)) {
+          ++version_;
+          improved = true;
+        } else {
+          failed_single_[static_cast<std::size_t>(i)] = version_;
+        }
+      }
+      if (improved) continue;
+      if (pairs()) {
+        for (int a = 0; a < sh_.n && !exhausted() && !improved; ++a)
+          for (int b = a + 1; b < sh_.n && !exhausted() && !improved; ++b)
+            if (pair_move(a, b)) {
+              ++version_;
+              improved = true;
+            }
+        if (improved) continue;
+      }
+      if (std::getenv("GT_DEBUG")) fprintf(stderr, " optimum %.5f best %.5f evals=%lld\n", cur_key_.a, best_key_.a, (long long)out_.evaluations);
+      keep_optimum();
+      if (!perturb()) break;
+    }
+    keep_optimum();
+  }
+
+ private:
+  bool exhausted() {
+    return out_.evaluations >= budget_ || control_.poll(master_) || control_.stop.load();
+  }
+
+  GraspQuality evaluate(const int* idx) {
+    GraspQuality q = evaluate_grasp(p_.grasp_problem(), idx, sh_.n, lw_.ws);
+    ++out_.evaluations;
+    control_.evaluations.fetch_add(1, std::memory_order_relaxed);
+    if (qualifies(q)) ++out_.force_closure;
+    return q;
+  }
+
+  /// Adds the normals of the facets nearest the origin of the last hull (the directions
+  /// that bound grasps sharing most contacts with this one). Calls on_slot(slot) for each.
+  template <class OnSlot>
+  void learn(const GraspQuality& q, OnSlot&& on_slot) {
+    if (sh_.type != GraspType::Power) return;
+    if (!q.force_closure && separate()) {
+      Wrench u;
+      if (separating_direction(lw_.ws.wrenches(), u)) {
+        const int slot = lw_.add_direction(sh_, u);
+        if (slot >= 0) on_slot(slot);
+      }
+      return;
+    }
+    if (!qualifies(q)) return;
+    const HullResult& h = lw_.ws.hull();
+    const int F = h.num_facets();
+    if (F == 0 || F != q.num_facets || h.dim != 6) {
+      const int slot = lw_.add_direction(sh_, q.weakest_direction);
+      if (slot >= 0) on_slot(slot);
+      return;
+    }
+    auto& order = lw_.order;
+    order.resize(static_cast<std::size_t>(F));
+    for (int f = 0; f < F; ++f) order[static_cast<std::size_t>(f)] = f;
+    const int r = std::min(F, harvest());
+    std::partial_sort(order.begin(), order.begin() + r, order.end(), [&](int x, int y) {
+      return h.offsets[static_cast<std::size_t>(x)] < h.offsets[static_cast<std::size_t>(y)] ||
+             (h.offsets[static_cast<std::size_t>(x)] == h.offsets[static_cast<std::size_t>(y)] && x < y);
+    });
+    for (int t = 0; t < r; ++t) {
+      const Wrench u = Eigen::Map<const Wrench>(h.normals.data() + 6 * order[static_cast<std::size_t>(t)]);
+      const int slot = lw_.add_direction(sh_, u);
+      if (slot >= 0) on_slot(slot);
+    }
+  }
+  static bool pairs() {
+    static const bool v = !std::getenv("GT_NOPAIRS");
+    return v;
+  }
+  static bool separate() {
+    static const bool v = !std::getenv("GT_NOSEP");
+    return v;
+  }
+  static int harvest() {
+    static const int v = std::getenv("GT_HARVEST") ? std::atoi(std::getenv("GT_HARVEST")) : 4;
+    return v;
+  }
+
+  /// Combined support, along slot s, of the contacts that stay (all but i and j).
+  void fixed_support(int i, int j, int s) {
+    double v = sh_.linf ? 0.0 : -std::numeric_limits<double>::infinity();
+    const double* col = lw_.column(s, sh_.K);
+    for (int l = 0; l < sh_.n; ++l) {
+      if (l == i || l == j) continue;
+      const double h = col[cur_[static_cast<std::size_t>(l)]];
+      v = sh_.linf ? v + h : std::max(v, h);
+    }
+    lw_.fixed[static_cast<std::size_t>(s)] = v;
+  }
+
+  /// Upper bound of the key of the grasp with contact i moved to sample k (and contact j
+  /// to k2 when j >= 0), over the direction slots with ids > seen, combined with c.bound.
+  void bound(int i, int j, int k, int k2, std::int64_t seen, LocalWorkspace::Candidate& c) {
+    if (sh_.exact_precision) {
+      double mx = p_.sample_wrench_norm(k), sum = mx;
+      if (j >= 0) {
+        mx = std::max(mx, p_.sample_wrench_norm(k2));
+        sum += p_.sample_wrench_norm(k2);
+      }
+      for (int l = 0; l < sh_.n; ++l) {
+        if (l == i || l == j) continue;
+        const double p = p_.sample_wrench_norm(cur_[static_cast<std::size_t>(l)]);
+        mx = std::max(mx, p);
+        sum += p;
+      }
+      c.bound = -mx;
+      c.bound_b = -sum;
+      return;
+    }
+    double b = c.bound;
+    for (std::size_t s = 0; s < lw_.dirs.size(); ++s) {
+      if (lw_.ids[s] <= seen) continue;
+      const double* col = lw_.column(static_cast<int>(s), sh_.K);
+      double h = col[k];
+      if (j >= 0) h = sh_.linf ? h + col[k2] : std::max(h, col[k2]);
+      const double f = lw_.fixed[s];
+      if (sh_.type == GraspType::Power) {
+        b = std::min(b, sh_.linf ? f + h : std::max(f, h));
+      } else {  // precision lower bound: |v| >= u . v for a point v of W (L-infinity)
+        b = std::min(b, -(f + h));
+      }
+    }
+    c.bound = b;
+    c.bound_b = 0.0;
+  }
+
+  /// The weak directions of the fixed contacts (all but i) for the power bound.
+  void weak_directions(int i) {
+    lw_.num_extra = 0;
+    if (sh_.type != GraspType::Power || sh_.linf || weak_count() == 0) return;
+    const int n = sh_.n, m = sh_.m;
+    const WrenchMatrix& W = p_.grasp_problem().sample_wrenches();
+    lw_.fixed_wrenches.resize(6, static_cast<Eigen::Index>(n - 1) * m);
+    for (int l = 0, c = 0; l < n; ++l) {
+      if (l == i) continue;
+      lw_.fixed_wrenches.middleCols(static_cast<Eigen::Index>(c++) * m, m) =
+          W.middleCols(static_cast<Eigen::Index>(cur_[static_cast<std::size_t>(l)]) * m, m);
+    }
+    const Eigen::Matrix<double, 6, 6> G = lw_.fixed_wrenches * lw_.fixed_wrenches.transpose();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(G);  // ascending
+    for (int e = 0; e < weak_count() && e < 2; ++e) {
+      const Wrench v = eig.eigenvectors().col(e).normalized();
+      for (double sign : {1.0, -1.0}) {
+        const int x = lw_.num_extra++;
+        lw_.extra[x] = sign * v;
+        double* col = lw_.extra_support.data() + static_cast<std::ptrdiff_t>(x) * sh_.K;
+        sample_support(sh_, lw_.extra[x], lw_.buf, col);
+        double f = -std::numeric_limits<double>::infinity();
+        for (int l = 0; l < n; ++l)
+          if (l != i) f = std::max(f, col[cur_[static_cast<std::size_t>(l)]]);
+        lw_.extra_fixed[x] = f;
+      }
+    }
+  }
+  static int weak_count() {
+    static const int v = std::getenv("GT_WEAK") ? std::atoi(std::getenv("GT_WEAK")) : 1;
+    return v;
+  }
+
+  /// Moves contact i to the best allowed sample of the whole surface for the others fixed.
+  bool best_response(int i) {
+    weak_directions(i);
+    const std::vector<int>& all = p_.allowed_samples();
+    return improve(i, -1, all.data(), static_cast<int>(all.size()), nullptr, 0);
+  }
+
+  /// Moves contacts i and j together to the best pair among their kNN neighbourhoods (the
+  /// ridge moves a one-contact move cannot make).
+  bool pair_move(int i, int j) {
+    lw_.num_extra = 0;
+    const int kn = p_.num_neighbors();
+    if (kn == 0) return false;
+    auto& a = lw_.list_a;
+    auto& b = lw_.list_b;
+    a.assign(1, cur_[static_cast<std::size_t>(i)]);
+    b.assign(1, cur_[static_cast<std::size_t>(j)]);
+    a.insert(a.end(), p_.neighbors(a[0]), p_.neighbors(a[0]) + kn);
+    b.insert(b.end(), p_.neighbors(b[0]), p_.neighbors(b[0]) + kn);
+    return improve(i, j, a.data(), static_cast<int>(a.size()), b.data(), static_cast<int>(b.size()));
+  }
+
+  /// Exact best move of contact i over list_i (and j over list_j when j >= 0) by branch and
+  /// bound: candidates by decreasing bound, evaluated until no bound beats the best found.
+  bool improve(int i, int j, const int* list_i, int ni, const int* list_j, int nj) {
+    const int n = sh_.n;
+    const int cur_i = cur_[static_cast<std::size_t>(i)];
+    const int cur_j = j >= 0 ? cur_[static_cast<std::size_t>(j)] : -1;
+    for (std::size_t s = 0; s < lw_.dirs.size(); ++s) fixed_support(i, j, static_cast<int>(s));
+    const Key start = cur_key_;
+    auto& heap = lw_.heap;
+    heap.clear();
+    auto less = [](const LocalWorkspace::Candidate& x, const LocalWorkspace::Candidate& y) {
+      if (x.bound != y.bound) return x.bound < y.bound;
+      if (x.bound_b != y.bound_b) return x.bound_b < y.bound_b;
+      if (x.k != y.k) return x.k > y.k;  // ties: the lower indices first
+      return x.k2 > y.k2;
+    };
+    auto fits = [&](int k) {
+      for (int l = 0; l < n; ++l)
+        if (l != i && l != j && !p_.pair_ok(k, cur_[static_cast<std::size_t>(l)])) return false;
+      return true;
+    };
+    const std::int64_t seen = lw_.next_id - 1;
+    for (int a = 0; a < ni; ++a) {
+      const int k = list_i[a];
+      if (!fits(k)) continue;
+      for (int b = 0; b < (j >= 0 ? nj : 1); ++b) {
+        const int k2 = j >= 0 ? list_j[b] : -1;
+        if (k == cur_i && k2 == cur_j) continue;
+        if (j >= 0 && (!fits(k2) || !p_.pair_ok(k, k2))) continue;
+        LocalWorkspace::Candidate c{std::numeric_limits<double>::infinity(), 0.0, k, k2, seen};
+        for (int x = 0; x < lw_.num_extra; ++x)
+          c.bound = std::min(c.bound, std::max(lw_.extra_fixed[x],
+                                               lw_.extra_support[static_cast<std::size_t>(x) * sh_.K + k]));
+        bound(i, j, k, k2, -1, c);
+        if (better(Key{c.bound, c.bound_b}, start)) heap.push_back(c);
+        else ++out_.pruned;
+      }
+    }
+    std::make_heap(heap.begin(), heap.end(), less);
+    LocalWorkspace::Candidate best_c{0, 0, -1, -1, 0};
+    Key best_key = start;
+    GraspQuality best_q;
+    std::vector<int>& g = lw_.grasp;
+    g = cur_;
+    while (!heap.empty() && !exhausted()) {
+      std::pop_heap(heap.begin(), heap.end(), less);
+      LocalWorkspace::Candidate c = heap.back();
+      heap.pop_back();
+      if (!better(Key{c.bound, c.bound_b}, best_key)) {  // the largest bound cannot improve
+        out_.pruned += static_cast<std::int64_t>(heap.size()) + 1;
+        heap.clear();
+        break;
+      }
+      if (c.seen < lw_.next_id - 1) {  // directions learned since: tighten and requeue
+        bound(i, j, c.k, c.k2, c.seen, c);
+        c.seen = lw_.next_id - 1;
+        heap.push_back(c);
+        std::push_heap(heap.begin(), heap.end(), less);
+        continue;
+      }
+      g[static_cast<std::size_t>(i)] = c.k;
+      if (j >= 0) g[static_cast<std::size_t>(j)] = c.k2;
+      const GraspQuality q = evaluate(g.data());
+      const Key key = exact_key(sh_, q, g.data());
+      if (std::getenv("GT_DEBUG2")) fprintf(stderr, "    cand bound %.4f eps %.4f fc %d\n", c.bound, key.a, (int)q.force_closure);
+      if (better(key, best_key)) {
+        best_key = key;
+        best_c = c;
+        best_q = q;
+      }
+      learn(q, [&](int slot) { fixed_support(i, j, slot); });
+    }
+    if (std::getenv("GT_DEBUG")) fprintf(stderr, "  mv i=%d j=%d evals=%lld key %.5f -> %.5f dirs=%zu\n", i, j, (long long)out_.evaluations, start.a, best_key.a, lw_.dirs.size());
+    if (best_c.k < 0) return false;
+    cur_[static_cast<std::size_t>(i)] = best_c.k;
+    if (j >= 0) cur_[static_cast<std::size_t>(j)] = best_c.k2;
+    cur_q_ = best_q;
+    cur_key_ = best_key;
+    return true;
+  }
+
+  void keep_optimum() {
+    if (better(cur_key_, best_key_)) {
+      best_ = cur_;
+      best_q_ = cur_q_;
+      best_key_ = cur_key_;
+    }
+    if (!qualifies(cur_q_)) return;
+    for (const auto& r : out_.optima) {
+      std::vector<int> a = r.indices, b = cur_;
+      std::sort(a.begin(), a.end());
+      std::sort(b.begin(), b.end());
+      if (a == b) return;
+    }
+    out_.optima.push_back({cur_, cur_q_});
+    std::sort(out_.optima.begin(), out_.optima.end(), [this](const GraspRecord& x, const GraspRecord& y) {
+      return ggl_before(x, y, sh_.type);
+    });
+    if (out_.optima.size() > kKeptOptima) out_.optima.resize(kKeptOptima);
+  }
+
+  /// Kicks one or two contacts of the task's best grasp; false when no feasible kick exists.
+  bool perturb() {
+    const int n = sh_.n;
+    const std::vector<int>& allowed = p_.allowed_samples();
+    for (int attempt = 0; attempt < 32; ++attempt) {
+      std::vector<int> g = best_;
+      const int moves = (n > 2 && rng_.uniform() < 0.5) ? 2 : 1;
+      const int first = rng_.below(n);
+      for (int t = 0; t < moves; ++t) {
+        const int i = (first + t * (1 + rng_.below(n - 1))) % n;
+        int& k = g[static_cast<std::size_t>(i)];
+        if (rng_.uniform() < 0.5 && p_.num_neighbors() > 0) {
+          const int hops = 2 + rng_.below(5);
+          for (int h = 0; h < hops; ++h) k = p_.neighbors(k)[rng_.below(p_.num_neighbors())];
+        } else {
+          k = allowed[static_cast<std::size_t>(rng_.below(static_cast<int>(allowed.size())))];
+        }
+      }
+      if (!p_.grasp_ok(g.data())) continue;
+      ++version_;
+      cur_ = g;
+      cur_q_ = evaluate(cur_.data());
+      cur_key_ = exact_key(sh_, cur_q_, cur_.data());
+      learn(cur_q_, [](int) {});
+      return true;
+    }
+    return false;
+  }
+
+  const Shared& sh_;
+  const SearchProblem& p_;
+  LocalWorkspace& lw_;
+  RunControl& control_;
+  Rng& rng_;
+  std::int64_t budget_;
+  bool master_;
+  TaskResult& out_;
+  std::vector<int> cur_, best_;
+  std::vector<std::int64_t> failed_single_;
+  std::int64_t version_ = 0;
+  GraspQuality cur_q_, best_q_;
+  Key cur_key_, best_key_;
+};
+
+/// One seeding task: random feasible grasps, the best kSeedKeep qualifying kept. Grasps whose
+/// bound over the coordinate directions cannot enter the full table are not evaluated.
+void seed_task(const Shared& sh, RunControl& control, std::uint64_t seed, int task,
+               std::int64_t budget, bool master, GraspWorkspace& ws, TaskResult& out) {
+  Rng rng(seed, kSeeding, static_cast<std::uint64_t>(task));
+  const int n = sh.n;
+  std::vector<int> g(static_cast<std::size_t>(n));
+  const std::int64_t max_draws = 20 * budget + 100;
+  int failed = 0;
+  for (std::int64_t d = 0; d < max_draws && out.evaluations < budget; ++d) {
+    if (control.poll(master)) break;
+    if (!random_grasp(*sh.problem, rng, g.data())) {
+      if (++failed > 100) break;
+      continue;
+    }
+    const bool full = static_cast<int>(out.optima.size()) >= kSeedKeep;
+    if (full && sh.type == GraspType::Power) {
+      double b = std::numeric_limits<double>::infinity();
+      for (std::size_t s = 0; s < sh.base_dirs.size(); ++s) {
+        const double* col = sh.base_support.data() + static_cast<std::ptrdiff_t>(s) * sh.K;
+        double v = sh.linf ? 0.0 : -std::numeric_limits<double>::infinity();
+        for (int i = 0; i < n; ++i) v = sh.linf ? v + col[g[static_cast<std::size_t>(i)]]
+                                                : std::max(v, col[g[static_cast<std::size_t>(i)]]);
+        b = std::min(b, v);
+      }
+      if (b <= out.optima.back().quality.epsilon) {
+        ++out.pruned;
+        continue;
+      }
+    }
+    const GraspQuality q = evaluate_grasp(sh.problem->grasp_problem(), g.data(), n, ws);
+    ++out.evaluations;
+    control.evaluations.fetch_add(1, std::memory_order_relaxed);
+    if (!qualifies(q)) continue;
+    ++out.force_closure;
+    GraspRecord r{g, q};
+    if (full && !ggl_before(r, out.optima.back(), sh.type)) continue;
+    out.optima.push_back(std::move(r));
+    normalise_ggl(out.optima, sh.type, kSeedKeep);
+  }
+}
+
+/// Runs body(task, thread) for tasks [0, count) on `threads` threads (dynamic schedule).
+template <class Body>
+void parallel_tasks(int count, int threads, Body&& body) {
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+  for (int t = 0; t < count; ++t) body(t, omp_get_thread_num());
+}
+
+/// All n-subsets of allowed samples (respecting the constraints) whose support bound over
+/// `dirs` exceeds t: for every direction some contact must have support > t there, so the
+/// search branches on the uncovered direction covered by the fewest samples. Stops (returns
+/// what it has, `nodes` > cap) when more than `cap` nodes are visited.
+std::vector<std::vector<int>> enumerate_candidates(const Shared& sh, const std::vector<Wrench>& dirs,
+                                                   double t, std::int64_t cap, std::int64_t& nodes) {
+  const SearchProblem& p = *sh.problem;
+  const int D = static_cast<int>(dirs.size());
+  const int words = (D + 63) / 64;
+  const int K = sh.K, n = sh.n;
+  std::vector<std::uint64_t> bits(static_cast<std::size_t>(K) * words, 0);
+  std::vector<std::vector<int>> cover(static_cast<std::size_t>(D));
+  std::vector<double> col(static_cast<std::size_t>(K));
+  Eigen::RowVectorXd buf;
+  for (int d = 0; d < D; ++d) {
+    sample_support(sh, dirs[static_cast<std::size_t>(d)], buf, col.data());
+    for (int k : p.allowed_samples())
+      if (col[static_cast<std::size_t>(k)] > t) {
+        bits[static_cast<std::size_t>(k) * words + d / 64] |= 1ULL << (d % 64);
+        cover[static_cast<std::size_t>(d)].push_back(k);
+      }
+  }
+  std::vector<std::vector<int>> out;
+  std::vector<int> chosen;
+  std::vector<std::uint64_t> unc(static_cast<std::size_t>(words) * (n + 1));
+  for (int d = 0; d < D; ++d) unc[static_cast<std::size_t>(d / 64)] |= 1ULL << (d % 64);
+  nodes = 0;
+  std::function<void(int)> rec = [&](int depth) {
+    if (++nodes > cap) return;
+    const std::uint64_t* u = unc.data() + static_cast<std::size_t>(depth) * words;
+    int best_d = -1;
+    std::size_t best_size = std::numeric_limits<std::size_t>::max();
+    for (int w = 0; w < words; ++w)
+      for (std::uint64_t x = u[w]; x; x &= x - 1) {
+        const int d = w * 64 + __builtin_ctzll(x);
+        if (cover[static_cast<std::size_t>(d)].size() < best_size) {
+          best_size = cover[static_cast<std::size_t>(d)].size();
+          best_d = d;
+        }
+      }
+    if (best_d < 0) {  // everything covered: the bound passes whatever the rest is
+      if (depth == n) {
+        std::vector<int> s = chosen;
+        std::sort(s.begin(), s.end());
+        out.push_back(s);
+      } else {
+        nodes = cap + 1;  // bound too loose to enumerate
+      }
+      return;
+    }
+    if (depth == n) return;
+    for (int k : cover[static_cast<std::size_t>(best_d)]) {
+      bool ok = true;
+      for (int c : chosen) ok = ok && p.pair_ok(k, c);
+      if (!ok) continue;
+      std::uint64_t* next = unc.data() + static_cast<std::size_t>(depth + 1) * words;
+      const std::uint64_t* a = bits.data() + static_cast<std::size_t>(k) * words;
+      for (int w = 0; w < words; ++w) next[w] = u[w] & ~a[w];
+      chosen.push_back(k);
+      rec(depth + 1);
+      chosen.pop_back();
+      if (nodes > cap) return;
+    }
+  };
+  rec(0);
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
+}  // namespace
+
+SearchResult run_default(const SearchProblem& problem, const SearchOptions& options,
+                         RunControl& control) {
+  Shared sh;
+  sh.problem = &problem;
+  sh.type = problem.type();
+  sh.n = problem.contacts();
+  sh.K = problem.num_samples();
+  sh.m = problem.grasp_problem().cone_edges();
+  sh.linf = problem.grasp_problem().options().gws == GwsType::LInfinity;
+  sh.exact_precision = sh.type == GraspType::Precision && !sh.linf;
+
+  const bool timed_only = options.max_evaluations == 0 && options.max_seconds > 0;
+  const std::int64_t budget = options.max_evaluations > 0 ? options.max_evaluations : 4000;
+  control.budget = budget;
+  control.progress_in_time = timed_only;
+  const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
+  const std::size_t ggl_size = options.ggl_size > 0 ? static_cast<std::size_t>(options.ggl_size) : 64;
+
+  for (int a = 0; a < 6; ++a)
+    for (double s : {1.0, -1.0}) {
+      Wrench u = Wrench::Zero();
+      u[a] = s;
+      sh.base_dirs.push_back(u);
+    }
+  auto fill_base_support = [&]() {
+    sh.base_support.resize(static_cast<std::size_t>(sh.K) * sh.base_dirs.size());
+    Eigen::RowVectorXd buf;
+    for (std::size_t s = 0; s < sh.base_dirs.size(); ++s)
+      sample_support(sh, sh.base_dirs[s], buf, sh.base_support.data() + static_cast<std::ptrdiff_t>(s) * sh.K);
+  };
+  // Pure force and pure torque directions spread over the sphere (a Fibonacci lattice):
+  // they cut candidates whose force (or torque) parts cannot positively span R^3.
+  {
+    const int count = std::getenv("GT_SPHERE") ? std::atoi(std::getenv("GT_SPHERE")) : 32;
+    const double golden = M_PI * (3.0 - std::sqrt(5.0));
+    for (int part = 0; part < 2; ++part)
+      for (int j = 0; j < count; ++j) {
+        const double z = 1.0 - (2.0 * j + 1.0) / count;
+        const double r = std::sqrt(std::max(0.0, 1.0 - z * z));
+        Wrench u = Wrench::Zero();
+        u.segment<3>(3 * part) << r * std::cos(golden * j), r * std::sin(golden * j), z;
+        sh.base_dirs.push_back(u);
+      }
+  }
+  fill_base_support();
+
+  SearchResult result;
+  result.stats.threads = threads;
+  auto rethrow = [&](std::vector<TaskResult>& tasks) {
+    for (auto& t : tasks)
+      if (t.error) std::rethrow_exception(t.error);
+  };
+
+  // Phase 1: the seeding GGL.
+  const std::int64_t seed_budget = std::max<std::int64_t>(
+      kSeedTasks, static_cast<std::int64_t>(static_cast<double>(budget) * options.seed_fraction));
+  std::vector<TaskResult> seeds(kSeedTasks);
+  {
+    std::vector<GraspWorkspace> ws(static_cast<std::size_t>(threads));
+    parallel_tasks(kSeedTasks, threads, [&](int t, int thread) {
+      const std::int64_t b = seed_budget / kSeedTasks + (t < seed_budget % kSeedTasks ? 1 : 0);
+      try {
+        seed_task(sh, control, options.seed, t, b, thread == 0, ws[static_cast<std::size_t>(thread)],
+                  seeds[static_cast<std::size_t>(t)]);
+      } catch (...) {
+        seeds[static_cast<std::size_t>(t)].error = std::current_exception();
+        control.stop = true;
+      }
+    });
+  }
+  rethrow(seeds);
+  std::vector<GraspRecord>& ggl = result.ggl;
+  std::int64_t used = 0;
+  for (auto& t : seeds) {
+    used += t.evaluations;
+    result.stats.force_closure += t.force_closure;
+    result.stats.pruned += t.pruned;
+    for (auto& r : t.optima) ggl.push_back(std::move(r));
+  }
+  result.stats.seed_evaluations = used;
+  normalise_ggl(ggl, sh.type, std::max<std::size_t>(ggl_size, static_cast<std::size_t>(options.starts)));
+  auto best_value = [&]() {
+    return ggl.empty() ? std::numeric_limits<double>::quiet_NaN() : objective_value(ggl.front().quality, sh.type);
+  };
+  result.history.push_back(best_value());
+  control.report();
+
+  // Directions every local search starts with: the axes and the weakest-facet normals of
+  // the best GGL rows (deterministic: the GGL is).
+  if (sh.type == GraspType::Power) {
+    for (std::size_t r = 0; r < ggl.size() && r < 16; ++r) {
+      const Wrench& u = ggl[r].quality.weakest_direction;
+      bool novel = u.squaredNorm() > 0.5;
+      for (const Wrench& d : sh.base_dirs) novel = novel && d.dot(u) <= kNovelDirection;
+      if (novel) sh.base_dirs.push_back(u);
+    }
+    fill_base_support();
+  }
+
+  // Phase 2: local searches, in rounds of `starts` tasks (one round for an evaluation
+  // budget; rounds repeat until the deadline for a time budget alone).
+  const int M = options.starts;
+  const std::int64_t local_budget = std::max<std::int64_t>(budget - used, M);
+  std::vector<LocalWorkspace> lws(static_cast<std::size_t>(threads));
+  int tasks_done = 0;
+  std::vector<std::vector<Wrench>> learned_all;
+  for (int round = 0; !control.stop; ++round) {
+    std::vector<TaskResult> local(static_cast<std::size_t>(M));
+    parallel_tasks(M, threads, [&](int s, int thread) {
+      const int task = round * M + s;
+      TaskResult& out = local[static_cast<std::size_t>(s)];
+      try {
+        Rng rng(options.seed, kLocal, static_cast<std::uint64_t>(task));
+        LocalWorkspace& lw = lws[static_cast<std::size_t>(thread)];
+        lw.reset(sh);
+        const std::int64_t b = local_budget / M + (s < local_budget % M ? 1 : 0);
+        LocalSearch ls(sh, lw, control, rng, b, thread == 0, out);
+        if (round == 0 && static_cast<std::size_t>(s) < ggl.size()) {
+          ls.run(ggl[static_cast<std::size_t>(s)].indices, &ggl[static_cast<std::size_t>(s)].quality);
+        } else {
+          std::vector<int> g(static_cast<std::size_t>(sh.n));
+          if (random_grasp(problem, rng, g.data())) ls.run(g, nullptr);
+        }
+        out.learned.assign(lw.dirs.begin() + static_cast<std::ptrdiff_t>(sh.base_dirs.size()), lw.dirs.end());
+      } catch (...) {
+        out.error = std::current_exception();
+        control.stop = true;
+      }
+    });
+    rethrow(local);
+    tasks_done += M;
+    for (auto& t : local) {
+      learned_all.push_back(t.learned);
+      result.stats.force_closure += t.force_closure;
+      result.stats.pruned += t.pruned;
+      for (auto& r : t.optima) ggl.push_back(std::move(r));
+      normalise_ggl(ggl, sh.type, std::max<std::size_t>(ggl_size, static_cast<std::size_t>(M)));
+      result.history.push_back(best_value());
+    }
+    ++result.stats.generations;
+    control.report();
+    if (!timed_only) break;
+  }
+  result.stats.tasks = kSeedTasks + tasks_done;
+  if (std::getenv("GT_BNB") && sh.type == GraspType::Power && !sh.linf && !ggl.empty()) {
+    std::vector<Wrench> dirs = sh.base_dirs;
+    for (auto& t : learned_all)
+      for (const Wrench& u : t) {
+        bool novel = true;
+        for (const Wrench& d : dirs) novel = novel && d.dot(u) <= 0.99;
+        if (novel && dirs.size() < 512) dirs.push_back(u);
+      }
+    const double tt = ggl.front().quality.epsilon * std::atof(std::getenv("GT_BNB"));
+    const auto t0 = std::chrono::steady_clock::now();
+    std::int64_t nodes = 0;
+    const std::vector<std::vector<int>> cands = enumerate_candidates(sh, dirs, tt, 2000000, nodes);
+    fprintf(stderr, "bnb: dirs %zu t %.4f candidates %zu nodes %lld time %.3f\n", dirs.size(), tt, cands.size(),
+            (long long)nodes, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  normalise_ggl(ggl, sh.type, ggl_size);
+  return result;
+}
+
+}  // namespace grasp_tool::detail
