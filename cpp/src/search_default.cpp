@@ -133,6 +133,10 @@ struct LocalWorkspace {
   std::vector<int> grasp;
   std::vector<int> order;
   std::vector<int> list_a, list_b;
+  std::vector<Wrench> pair_dirs;
+  std::vector<double> ext_support, ext_fixed;
+  std::vector<std::uint64_t> bits;
+  std::vector<std::vector<int>> cover;
   // Directions specific to one best response: +-the weakest singular directions of the
   // fixed contacts' wrenches (for n = 3 their null space: the moment about the line through
   // the two fixed contacts, which they cannot resist, so the moving contact must).
@@ -200,6 +204,7 @@ class LocalSearch {
   void run(std::vector<int> start, const GraspQuality* start_quality) {
     cur_ = std::move(start);
     failed_single_.assign(static_cast<std::size_t>(sh_.n), -1);
+    failed_pair_.assign(static_cast<std::size_t>(sh_.n * sh_.n), -1);
     if (start_quality) {
       cur_q_ = *start_quality;
     } else {
@@ -225,6 +230,19 @@ class LocalSearch {
         }
       }
       if (improved) continue;
+      if (global_pairs() && sh_.type == GraspType::Power && !sh_.linf) {
+        for (int a = 0; a < sh_.n && !exhausted() && !improved; ++a)
+          for (int b = a + 1; b < sh_.n && !exhausted() && !improved; ++b) {
+            if (failed_pair_[static_cast<std::size_t>(a * sh_.n + b)] == version_) continue;
+            if (pair_best_response(a, b)) {
+              ++version_;
+              improved = true;
+            } else {
+              failed_pair_[static_cast<std::size_t>(a * sh_.n + b)] = version_;
+            }
+          }
+        if (improved) continue;
+      }
       if (pairs()) {
         for (int a = 0; a < sh_.n && !exhausted() && !improved; ++a)
           for (int b = a + 1; b < sh_.n && !exhausted() && !improved; ++b)
@@ -288,6 +306,10 @@ class LocalSearch {
       const int slot = lw_.add_direction(sh_, u);
       if (slot >= 0) on_slot(slot);
     }
+  }
+  static bool global_pairs() {
+    static const bool v = !std::getenv("GT_NOGPAIRS");
+    return v;
   }
   static bool pairs() {
     static const bool v = !std::getenv("GT_NOPAIRS");
@@ -405,6 +427,175 @@ class LocalSearch {
     return improve(i, j, a.data(), static_cast<int>(a.size()), b.data(), static_cast<int>(b.size()));
   }
 
+  /// Support of sample k along v and along -v (one pass over its cone edges).
+  void support_pm(int k, const Wrench& v, double& plus, double& minus) const {
+    const WrenchMatrix& W = p_.grasp_problem().sample_wrenches();
+    double hi = -std::numeric_limits<double>::infinity(), lo = std::numeric_limits<double>::infinity();
+    for (int e = 0; e < sh_.m; ++e) {
+      const double d = v.dot(W.col(static_cast<Eigen::Index>(k) * sh_.m + e));
+      hi = std::max(hi, d);
+      lo = std::min(lo, d);
+    }
+    plus = hi;
+    minus = -lo;
+  }
+
+  /// Unit wrench direction of the moment about the line through samples a and b: neither
+  /// contact can resist it (v . w = 0 for all their wrenches), so a third must.
+  Wrench line_moment(int a, int b) const {
+    const GraspProblem& gp = p_.grasp_problem();
+    const Eigen::Vector3d ra = gp.points().col(a) - gp.options().center;
+    Eigen::Vector3d d = gp.points().col(b) - gp.points().col(a);
+    Wrench v;
+    if (!(d.norm() > 0)) return Wrench::Zero();
+    d.normalize();
+    v << -d.cross(ra), gp.options().torque_scale * d;
+    return v.normalized();
+  }
+
+  /// Moves contacts i and j together to the best pair of the whole surface for the others
+  /// fixed, by branch and bound: a candidate pair must, along every direction where the
+  /// fixed contacts' support is at most t (the incumbent epsilon), have a contact with
+  /// support above t. Pairs are enumerated by branching on the most constrained such
+  /// direction. For n = 3 the directions include the moments about the fixed contact
+  /// (26 axes) and, per pair, the moments about the lines through two of the three contacts.
+  bool pair_best_response(int i, int j) {
+    const int n = sh_.n, K = sh_.K;
+    const GraspProblem& gp = p_.grasp_problem();
+    for (std::size_t s = 0; s < lw_.dirs.size(); ++s) fixed_support(i, j, static_cast<int>(s));
+    const Key start = cur_key_;
+    const double t = std::max(0.0, start.a);
+    int fixed3 = -1;  // the fixed contact's sample when n == 3
+    auto& ext = lw_.pair_dirs;
+    ext.clear();
+    if (n == 3) {
+      fixed3 = cur_[static_cast<std::size_t>(3 - i - j)];
+      const Eigen::Vector3d ra = gp.points().col(fixed3) - gp.options().center;
+      const double rho = gp.options().torque_scale;
+      const int count = 26;
+      const double golden = M_PI * (3.0 - std::sqrt(5.0));
+      for (int q = 0; q < count; ++q) {
+        const double z = 1.0 - (2.0 * q + 1.0) / count;
+        const double r = std::sqrt(std::max(0.0, 1.0 - z * z));
+        const Eigen::Vector3d b(r * std::cos(golden * q), r * std::sin(golden * q), z);
+        Wrench u;
+        u << ra.cross(b) / rho, b;
+        ext.push_back(u.normalized());
+      }
+    }
+    const int S = static_cast<int>(lw_.dirs.size());
+    const int E = static_cast<int>(ext.size());
+    const int D = S + E;
+    const int words = (D + 63) / 64;
+    lw_.ext_support.resize(static_cast<std::size_t>(K) * static_cast<std::size_t>(std::max(E, 1)));
+    lw_.ext_fixed.resize(static_cast<std::size_t>(std::max(E, 1)));
+    for (int x = 0; x < E; ++x) {
+      double* col = lw_.ext_support.data() + static_cast<std::ptrdiff_t>(x) * K;
+      sample_support(sh_, ext[static_cast<std::size_t>(x)], lw_.buf, col);
+      double f = -std::numeric_limits<double>::infinity();
+      for (int l = 0; l < n; ++l)
+        if (l != i && l != j) f = std::max(f, col[cur_[static_cast<std::size_t>(l)]]);
+      lw_.ext_fixed[static_cast<std::size_t>(x)] = f;
+    }
+    auto h = [&](int d, int k) {
+      return d < S ? lw_.column(d, K)[k] : lw_.ext_support[static_cast<std::size_t>(d - S) * K + k];
+    };
+    auto fixed_h = [&](int d) {
+      return d < S ? lw_.fixed[static_cast<std::size_t>(d)] : lw_.ext_fixed[static_cast<std::size_t>(d - S)];
+    };
+    // Candidates for either moving contact, their direction bitsets and the covers.
+    auto& cand = lw_.list_a;
+    cand.clear();
+    for (int k : p_.allowed_samples()) {
+      bool ok = true;
+      for (int l = 0; l < n && ok; ++l)
+        if (l != i && l != j) ok = p_.pair_ok(k, cur_[static_cast<std::size_t>(l)]);
+      if (ok) cand.push_back(k);
+    }
+    auto& bits = lw_.bits;
+    bits.assign(static_cast<std::size_t>(K) * words, 0);
+    auto& cover = lw_.cover;
+    cover.resize(static_cast<std::size_t>(D));
+    std::vector<std::uint64_t> unc_f(static_cast<std::size_t>(words), 0), unc(static_cast<std::size_t>(words));
+    for (int d = 0; d < D; ++d) {
+      cover[static_cast<std::size_t>(d)].clear();
+      if (fixed_h(d) > t) continue;  // the fixed contacts cover it
+      unc_f[static_cast<std::size_t>(d / 64)] |= 1ULL << (d % 64);
+      for (int k : cand)
+        if (h(d, k) > t) {
+          bits[static_cast<std::size_t>(k) * words + d / 64] |= 1ULL << (d % 64);
+          cover[static_cast<std::size_t>(d)].push_back(k);
+        }
+    }
+    const int cur_i = cur_[static_cast<std::size_t>(i)], cur_j = cur_[static_cast<std::size_t>(j)];
+    auto& heap = lw_.heap;
+    heap.clear();
+    const std::int64_t seen = lw_.next_id - 1;
+    for (int k : cand) {
+      const std::uint64_t* ak = bits.data() + static_cast<std::size_t>(k) * words;
+      int best_d = -1;
+      std::size_t best_size = std::numeric_limits<std::size_t>::max();
+      for (int w = 0; w < words; ++w) {
+        unc[static_cast<std::size_t>(w)] = unc_f[static_cast<std::size_t>(w)] & ~ak[w];
+        for (std::uint64_t x = unc[static_cast<std::size_t>(w)]; x; x &= x - 1) {
+          const int d = w * 64 + __builtin_ctzll(x);
+          if (cover[static_cast<std::size_t>(d)].size() < best_size) {
+            best_size = cover[static_cast<std::size_t>(d)].size();
+            best_d = d;
+          }
+        }
+      }
+      Wrench v1 = Wrench::Zero();  // moment about the line (fixed, k)
+      if (fixed3 >= 0) v1 = line_moment(fixed3, k);
+      const std::vector<int>& list = best_d >= 0 ? cover[static_cast<std::size_t>(best_d)] : cand;
+      for (int k2 : list) {
+        if (k2 == k) continue;
+        const std::uint64_t* a2 = bits.data() + static_cast<std::size_t>(k2) * words;
+        bool covered = true;
+        for (int w = 0; w < words && covered; ++w) covered = (unc[static_cast<std::size_t>(w)] & ~a2[w]) == 0;
+        if (!covered || !p_.pair_ok(k, k2)) continue;
+        if ((k == cur_i && k2 == cur_j) || (k == cur_j && k2 == cur_i)) continue;
+        double b = std::numeric_limits<double>::infinity();
+        if (fixed3 >= 0) {
+          double pl, mi;
+          support_pm(k2, v1, pl, mi);
+          b = std::min(pl, mi);
+          if (b <= t) continue;
+          support_pm(k, line_moment(fixed3, k2), pl, mi);
+          b = std::min(b, std::min(pl, mi));
+          if (b <= t) continue;
+          support_pm(fixed3, line_moment(k, k2), pl, mi);
+          b = std::min(b, std::min(pl, mi));
+          if (b <= t) continue;
+        }
+        for (int d = 0; d < D && b > t; ++d) b = std::min(b, std::max(fixed_h(d), std::max(h(d, k), h(d, k2))));
+        if (b <= t) continue;
+        // Each unordered pair once: from its smaller sample, or from the larger one when the
+        // smaller one's branch cannot have produced it.
+        heap.push_back(LocalWorkspace::Candidate{b, 0.0, k, k2, seen});
+      }
+    }
+    // Unordered pairs may appear twice (once from each end): keep one, moving contact i to
+    // the smaller sample.
+    for (auto& c : heap)
+      if (c.k > c.k2) std::swap(c.k, c.k2);
+    std::sort(heap.begin(), heap.end(), [](const LocalWorkspace::Candidate& x, const LocalWorkspace::Candidate& y) {
+      return x.k != y.k ? x.k < y.k : x.k2 < y.k2;
+    });
+    heap.erase(std::unique(heap.begin(), heap.end(), [](const LocalWorkspace::Candidate& x, const LocalWorkspace::Candidate& y) {
+                 return x.k == y.k && x.k2 == y.k2;
+               }), heap.end());
+    if (std::getenv("GT_DEBUG")) fprintf(stderr, "  pair-bnb i=%d j=%d t=%.4f cand=%zu D=%d\n", i, j, t, heap.size(), D);
+    return run_candidates(i, j, start);
+  }
+
+  static bool candidate_less(const LocalWorkspace::Candidate& x, const LocalWorkspace::Candidate& y) {
+    if (x.bound != y.bound) return x.bound < y.bound;
+    if (x.bound_b != y.bound_b) return x.bound_b < y.bound_b;
+    if (x.k != y.k) return x.k > y.k;  // ties: the lower indices first
+    return x.k2 > y.k2;
+  }
+
   /// Exact best move of contact i over list_i (and j over list_j when j >= 0) by branch and
   /// bound: candidates by decreasing bound, evaluated until no bound beats the best found.
   bool improve(int i, int j, const int* list_i, int ni, const int* list_j, int nj) {
@@ -415,12 +606,6 @@ class LocalSearch {
     const Key start = cur_key_;
     auto& heap = lw_.heap;
     heap.clear();
-    auto less = [](const LocalWorkspace::Candidate& x, const LocalWorkspace::Candidate& y) {
-      if (x.bound != y.bound) return x.bound < y.bound;
-      if (x.bound_b != y.bound_b) return x.bound_b < y.bound_b;
-      if (x.k != y.k) return x.k > y.k;  // ties: the lower indices first
-      return x.k2 > y.k2;
-    };
     auto fits = [&](int k) {
       for (int l = 0; l < n; ++l)
         if (l != i && l != j && !p_.pair_ok(k, cur_[static_cast<std::size_t>(l)])) return false;
@@ -443,6 +628,15 @@ class LocalSearch {
         else ++out_.pruned;
       }
     }
+    return run_candidates(i, j, start);
+  }
+
+  /// Evaluates the candidates of lw_.heap by decreasing bound until no bound beats the best
+  /// found (bounds are tightened lazily by the directions learned meanwhile); moves to the
+  /// best when it beats `start`.
+  bool run_candidates(int i, int j, const Key& start) {
+    auto& heap = lw_.heap;
+    auto less = candidate_less;
     std::make_heap(heap.begin(), heap.end(), less);
     LocalWorkspace::Candidate best_c{0, 0, -1, -1, 0};
     Key best_key = start;
@@ -544,7 +738,7 @@ class LocalSearch {
   bool master_;
   TaskResult& out_;
   std::vector<int> cur_, best_;
-  std::vector<std::int64_t> failed_single_;
+  std::vector<std::int64_t> failed_single_, failed_pair_;
   std::int64_t version_ = 0;
   GraspQuality cur_q_, best_q_;
   Key cur_key_, best_key_;
