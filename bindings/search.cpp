@@ -139,6 +139,7 @@ py::dict run_search(const GraspProblem& problem, int contacts, GraspType type,
 }  // namespace
 
 void bind_search(py::module_& m) {
+  const SearchOptions defaults;
   py::enum_<GraspType>(m, "GraspType")
       .value("Power", GraspType::Power)
       .value("Precision", GraspType::Precision);
@@ -149,9 +150,11 @@ void bind_search(py::module_& m) {
         py::arg("max_aperture"), py::arg("min_spacing"), py::arg("exclude_boxes"),
         py::arg("allowed"), py::arg("neighbors"), py::arg("strategy"), py::arg("seed"),
         py::arg("max_evaluations"), py::arg("max_seconds"), py::arg("threads"),
-        py::arg("ggl_size"), py::arg("population"), py::arg("generations"),
-        py::arg("mutation_probability"), py::arg("seed_fraction"), py::arg("starts"),
-        py::arg("progress"),
+        py::arg("ggl_size"), py::arg("population") = defaults.population,
+        py::arg("generations") = defaults.generations,
+        py::arg("mutation_probability") = defaults.mutation_probability,
+        py::arg("seed_fraction") = defaults.seed_fraction, py::arg("starts") = defaults.starts,
+        py::arg("progress") = py::none(),
         "Grasp search over the sample of `problem` (search.hpp); returns a dict of arrays. "
         "Use grasp_tool.optimize().");
 }

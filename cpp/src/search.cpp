@@ -40,6 +40,9 @@ SearchProblem::SearchProblem(const GraspProblem& problem, int contacts, GraspTyp
     }
   }
 
+  limits_ = sp > 0 || std::isfinite(ap);
+  min2_ = sp * sp;
+  max2_ = std::isfinite(ap) ? ap * ap : std::numeric_limits<double>::infinity();
   const Eigen::Matrix3Xd& P = problem.points();
   allowed_.assign(static_cast<std::size_t>(K), 1);
   for (int k = 0; k < K; ++k) {
@@ -85,15 +88,6 @@ SearchProblem::SearchProblem(const GraspProblem& problem, int contacts, GraspTyp
       }
     }
   }
-}
-
-bool SearchProblem::pair_ok(int a, int b) const {
-  if (a == b) return false;
-  const double d2 = (problem_.points().col(a) - problem_.points().col(b)).squaredNorm();
-  const double sp = constraints_.min_spacing, ap = constraints_.max_aperture;
-  if (sp > 0 && d2 < sp * sp) return false;
-  if (std::isfinite(ap) && d2 > ap * ap) return false;
-  return true;
 }
 
 bool SearchProblem::grasp_ok(const int* idx) const {

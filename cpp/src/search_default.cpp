@@ -23,18 +23,19 @@
 
 #include <Eigen/Eigenvalues>
 
-#include <cstdio>
-#include <cstdlib>
 #include <exception>
-#include <functional>
-#include <mutex>
 
 namespace grasp_tool::detail {
 namespace {
 
 constexpr int kSeedTasks = 32;
 constexpr int kSeedKeep = 16;       // rows kept per seeding task
-constexpr int kLearned = 64;  // learned direction slots per local-search task
+constexpr int kLearned = 64;       // learned direction slots per local-search task
+constexpr int kHarvest = 4;        // facets taken from an evaluation that built a hull
+constexpr int kHullFacets = 24;    // facets taken from the full hull of a new incumbent
+constexpr int kSinglePatience = 4; // evaluations a one-contact move goes on after improving
+constexpr int kPairPatience = 8;   // the same for a pair move
+constexpr int kSphere = 32;        // pure-force and pure-torque base directions each
 constexpr int kKeptOptima = 8;      // local optima per task offered to the GGL
 constexpr double kNovelDirection = 0.999;
 
@@ -133,10 +134,16 @@ struct LocalWorkspace {
   std::vector<int> grasp;
   std::vector<int> order;
   std::vector<int> list_a, list_b;
+  WrenchMatrix hull_points;
+  HullWorkspace hull_ws;
+  HullResult hull;
   std::vector<Wrench> pair_dirs;
   std::vector<double> ext_support, ext_fixed;
   std::vector<std::uint64_t> bits;
   std::vector<std::vector<int>> cover;
+  std::vector<std::uint64_t> unc_all;
+  std::vector<int> branch;
+  std::vector<Wrench> line_moments;
   // Directions specific to one best response: +-the weakest singular directions of the
   // fixed contacts' wrenches (for n = 3 their null space: the moment about the line through
   // the two fixed contacts, which they cannot resist, so the moving contact must).
@@ -190,7 +197,6 @@ struct LocalWorkspace {
 struct TaskResult {
   std::vector<GraspRecord> optima;  // qualifying local optima, best first (<= kKeptOptima)
   std::int64_t evaluations = 0, force_closure = 0, pruned = 0;
-  std::vector<Wrench> learned;  // directions the task learned (for the global phase)
   std::exception_ptr error;
 };
 
@@ -230,7 +236,7 @@ class LocalSearch {
         }
       }
       if (improved) continue;
-      if (global_pairs() && sh_.type == GraspType::Power && !sh_.linf) {
+      if (sh_.type == GraspType::Power && !sh_.linf) {
         for (int a = 0; a < sh_.n && !exhausted() && !improved; ++a)
           for (int b = a + 1; b < sh_.n && !exhausted() && !improved; ++b) {
             if (failed_pair_[static_cast<std::size_t>(a * sh_.n + b)] == version_) continue;
@@ -243,7 +249,7 @@ class LocalSearch {
           }
         if (improved) continue;
       }
-      if (pairs()) {
+      {
         for (int a = 0; a < sh_.n && !exhausted() && !improved; ++a)
           for (int b = a + 1; b < sh_.n && !exhausted() && !improved; ++b)
             if (pair_move(a, b)) {
@@ -252,7 +258,6 @@ class LocalSearch {
             }
         if (improved) continue;
       }
-      if (std::getenv("GT_DEBUG")) fprintf(stderr, " optimum %.5f best %.5f evals=%lld\n", cur_key_.a, best_key_.a, (long long)out_.evaluations);
       keep_optimum();
       if (!perturb()) break;
     }
@@ -277,7 +282,7 @@ class LocalSearch {
   template <class OnSlot>
   void learn(const GraspQuality& q, OnSlot&& on_slot) {
     if (sh_.type != GraspType::Power) return;
-    if (!q.force_closure && separate()) {
+    if (!q.force_closure) {
       Wrench u;
       if (separating_direction(lw_.ws.wrenches(), u)) {
         const int slot = lw_.add_direction(sh_, u);
@@ -296,7 +301,7 @@ class LocalSearch {
     auto& order = lw_.order;
     order.resize(static_cast<std::size_t>(F));
     for (int f = 0; f < F; ++f) order[static_cast<std::size_t>(f)] = f;
-    const int r = std::min(F, harvest());
+    const int r = std::min(F, kHarvest);
     std::partial_sort(order.begin(), order.begin() + r, order.end(), [&](int x, int y) {
       return h.offsets[static_cast<std::size_t>(x)] < h.offsets[static_cast<std::size_t>(y)] ||
              (h.offsets[static_cast<std::size_t>(x)] == h.offsets[static_cast<std::size_t>(y)] && x < y);
@@ -306,22 +311,6 @@ class LocalSearch {
       const int slot = lw_.add_direction(sh_, u);
       if (slot >= 0) on_slot(slot);
     }
-  }
-  static bool global_pairs() {
-    static const bool v = !std::getenv("GT_NOGPAIRS");
-    return v;
-  }
-  static bool pairs() {
-    static const bool v = !std::getenv("GT_NOPAIRS");
-    return v;
-  }
-  static bool separate() {
-    static const bool v = !std::getenv("GT_NOSEP");
-    return v;
-  }
-  static int harvest() {
-    static const int v = std::getenv("GT_HARVEST") ? std::atoi(std::getenv("GT_HARVEST")) : 4;
-    return v;
   }
 
   /// Combined support, along slot s, of the contacts that stay (all but i and j).
@@ -338,7 +327,8 @@ class LocalSearch {
 
   /// Upper bound of the key of the grasp with contact i moved to sample k (and contact j
   /// to k2 when j >= 0), over the direction slots with ids > seen, combined with c.bound.
-  void bound(int i, int j, int k, int k2, std::int64_t seen, LocalWorkspace::Candidate& c) {
+  void bound(int i, int j, int k, int k2, std::int64_t seen, LocalWorkspace::Candidate& c,
+             double floor = -std::numeric_limits<double>::infinity()) {
     if (sh_.exact_precision) {
       double mx = p_.sample_wrench_norm(k), sum = mx;
       if (j >= 0) {
@@ -356,7 +346,7 @@ class LocalSearch {
       return;
     }
     double b = c.bound;
-    for (std::size_t s = 0; s < lw_.dirs.size(); ++s) {
+    for (std::size_t s = 0; s < lw_.dirs.size() && b > floor; ++s) {
       if (lw_.ids[s] <= seen) continue;
       const double* col = lw_.column(static_cast<int>(s), sh_.K);
       double h = col[k];
@@ -375,7 +365,7 @@ class LocalSearch {
   /// The weak directions of the fixed contacts (all but i) for the power bound.
   void weak_directions(int i) {
     lw_.num_extra = 0;
-    if (sh_.type != GraspType::Power || sh_.linf || weak_count() == 0) return;
+    if (sh_.type != GraspType::Power || sh_.linf) return;
     const int n = sh_.n, m = sh_.m;
     const WrenchMatrix& W = p_.grasp_problem().sample_wrenches();
     lw_.fixed_wrenches.resize(6, static_cast<Eigen::Index>(n - 1) * m);
@@ -386,7 +376,8 @@ class LocalSearch {
     }
     const Eigen::Matrix<double, 6, 6> G = lw_.fixed_wrenches * lw_.fixed_wrenches.transpose();
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(G);  // ascending
-    for (int e = 0; e < weak_count() && e < 2; ++e) {
+    {  // the weakest direction, both signs
+      const int e = 0;
       const Wrench v = eig.eigenvectors().col(e).normalized();
       for (double sign : {1.0, -1.0}) {
         const int x = lw_.num_extra++;
@@ -399,10 +390,6 @@ class LocalSearch {
         lw_.extra_fixed[x] = f;
       }
     }
-  }
-  static int weak_count() {
-    static const int v = std::getenv("GT_WEAK") ? std::atoi(std::getenv("GT_WEAK")) : 1;
-    return v;
   }
 
   /// Moves contact i to the best allowed sample of the whole surface for the others fixed.
@@ -531,37 +518,53 @@ class LocalSearch {
     auto& heap = lw_.heap;
     heap.clear();
     const std::int64_t seen = lw_.next_id - 1;
+    // Per candidate: the directions it leaves uncovered and the most constrained of them.
+    auto& unc_all = lw_.unc_all;
+    unc_all.resize(static_cast<std::size_t>(K) * words);
+    auto& branch = lw_.branch;
+    branch.assign(static_cast<std::size_t>(K), -1);
+    auto& lm = lw_.line_moments;
+    if (fixed3 >= 0) lm.resize(static_cast<std::size_t>(K));
     for (int k : cand) {
       const std::uint64_t* ak = bits.data() + static_cast<std::size_t>(k) * words;
-      int best_d = -1;
+      std::uint64_t* uk = unc_all.data() + static_cast<std::size_t>(k) * words;
       std::size_t best_size = std::numeric_limits<std::size_t>::max();
       for (int w = 0; w < words; ++w) {
-        unc[static_cast<std::size_t>(w)] = unc_f[static_cast<std::size_t>(w)] & ~ak[w];
-        for (std::uint64_t x = unc[static_cast<std::size_t>(w)]; x; x &= x - 1) {
+        uk[w] = unc_f[static_cast<std::size_t>(w)] & ~ak[w];
+        for (std::uint64_t x = uk[w]; x; x &= x - 1) {
           const int d = w * 64 + __builtin_ctzll(x);
           if (cover[static_cast<std::size_t>(d)].size() < best_size) {
             best_size = cover[static_cast<std::size_t>(d)].size();
-            best_d = d;
+            branch[static_cast<std::size_t>(k)] = d;
           }
         }
       }
-      Wrench v1 = Wrench::Zero();  // moment about the line (fixed, k)
-      if (fixed3 >= 0) v1 = line_moment(fixed3, k);
-      const std::vector<int>& list = best_d >= 0 ? cover[static_cast<std::size_t>(best_d)] : cand;
+      if (fixed3 >= 0) lm[static_cast<std::size_t>(k)] = line_moment(fixed3, k);
+    }
+    auto in_list_of = [&](int x, int owner) {  // is x in the list branched on from owner?
+      const int d = branch[static_cast<std::size_t>(owner)];
+      return d < 0 || ((bits[static_cast<std::size_t>(x) * words + d / 64] >> (d % 64)) & 1ULL);
+    };
+    for (int k : cand) {
+      const std::uint64_t* uk = unc_all.data() + static_cast<std::size_t>(k) * words;
+      const int bd = branch[static_cast<std::size_t>(k)];
+      const std::vector<int>& list = bd >= 0 ? cover[static_cast<std::size_t>(bd)] : cand;
       for (int k2 : list) {
         if (k2 == k) continue;
+        // Each unordered pair once: from the smaller sample when the larger is in its list.
+        if (k2 < k && in_list_of(k, k2)) continue;
         const std::uint64_t* a2 = bits.data() + static_cast<std::size_t>(k2) * words;
         bool covered = true;
-        for (int w = 0; w < words && covered; ++w) covered = (unc[static_cast<std::size_t>(w)] & ~a2[w]) == 0;
+        for (int w = 0; w < words && covered; ++w) covered = (uk[w] & ~a2[w]) == 0;
         if (!covered || !p_.pair_ok(k, k2)) continue;
         if ((k == cur_i && k2 == cur_j) || (k == cur_j && k2 == cur_i)) continue;
         double b = std::numeric_limits<double>::infinity();
         if (fixed3 >= 0) {
           double pl, mi;
-          support_pm(k2, v1, pl, mi);
+          support_pm(k2, lm[static_cast<std::size_t>(k)], pl, mi);
           b = std::min(pl, mi);
           if (b <= t) continue;
-          support_pm(k, line_moment(fixed3, k2), pl, mi);
+          support_pm(k, lm[static_cast<std::size_t>(k2)], pl, mi);
           b = std::min(b, std::min(pl, mi));
           if (b <= t) continue;
           support_pm(fixed3, line_moment(k, k2), pl, mi);
@@ -570,8 +573,6 @@ class LocalSearch {
         }
         for (int d = 0; d < D && b > t; ++d) b = std::min(b, std::max(fixed_h(d), std::max(h(d, k), h(d, k2))));
         if (b <= t) continue;
-        // Each unordered pair once: from its smaller sample, or from the larger one when the
-        // smaller one's branch cannot have produced it.
         heap.push_back(LocalWorkspace::Candidate{b, 0.0, k, k2, seen});
       }
     }
@@ -585,7 +586,6 @@ class LocalSearch {
     heap.erase(std::unique(heap.begin(), heap.end(), [](const LocalWorkspace::Candidate& x, const LocalWorkspace::Candidate& y) {
                  return x.k == y.k && x.k2 == y.k2;
                }), heap.end());
-    if (std::getenv("GT_DEBUG")) fprintf(stderr, "  pair-bnb i=%d j=%d t=%.4f cand=%zu D=%d\n", i, j, t, heap.size(), D);
     return run_candidates(i, j, start);
   }
 
@@ -623,7 +623,7 @@ class LocalSearch {
         for (int x = 0; x < lw_.num_extra; ++x)
           c.bound = std::min(c.bound, std::max(lw_.extra_fixed[x],
                                                lw_.extra_support[static_cast<std::size_t>(x) * sh_.K + k]));
-        bound(i, j, k, k2, -1, c);
+        bound(i, j, k, k2, -1, c, start.a);
         if (better(Key{c.bound, c.bound_b}, start)) heap.push_back(c);
         else ++out_.pruned;
       }
@@ -638,6 +638,10 @@ class LocalSearch {
     auto& heap = lw_.heap;
     auto less = candidate_less;
     std::make_heap(heap.begin(), heap.end(), less);
+    const std::int64_t first_eval = out_.evaluations;
+    // Once an improvement is found, the move stops after this many evaluations (the best
+    // candidates come first; proving that nothing improves needs the whole list).
+    const std::int64_t patience = j >= 0 ? kPairPatience : kSinglePatience;
     LocalWorkspace::Candidate best_c{0, 0, -1, -1, 0};
     Key best_key = start;
     GraspQuality best_q;
@@ -647,8 +651,9 @@ class LocalSearch {
       std::pop_heap(heap.begin(), heap.end(), less);
       LocalWorkspace::Candidate c = heap.back();
       heap.pop_back();
-      if (!better(Key{c.bound, c.bound_b}, best_key)) {  // the largest bound cannot improve
-        out_.pruned += static_cast<std::int64_t>(heap.size()) + 1;
+      if (!better(Key{c.bound, c.bound_b}, best_key) ||
+          (patience > 0 && best_c.k >= 0 && out_.evaluations - first_eval >= patience)) {
+        out_.pruned += static_cast<std::int64_t>(heap.size()) + 1;  // the largest bound cannot improve
         heap.clear();
         break;
       }
@@ -663,7 +668,6 @@ class LocalSearch {
       if (j >= 0) g[static_cast<std::size_t>(j)] = c.k2;
       const GraspQuality q = evaluate(g.data());
       const Key key = exact_key(sh_, q, g.data());
-      if (std::getenv("GT_DEBUG2")) fprintf(stderr, "    cand bound %.4f eps %.4f fc %d\n", c.bound, key.a, (int)q.force_closure);
       if (better(key, best_key)) {
         best_key = key;
         best_c = c;
@@ -671,13 +675,45 @@ class LocalSearch {
       }
       learn(q, [&](int slot) { fixed_support(i, j, slot); });
     }
-    if (std::getenv("GT_DEBUG")) fprintf(stderr, "  mv i=%d j=%d evals=%lld key %.5f -> %.5f dirs=%zu\n", i, j, (long long)out_.evaluations, start.a, best_key.a, lw_.dirs.size());
     if (best_c.k < 0) return false;
     cur_[static_cast<std::size_t>(i)] = best_c.k;
     if (j >= 0) cur_[static_cast<std::size_t>(j)] = best_c.k2;
     cur_q_ = best_q;
     cur_key_ = best_key;
+    learn_hull();
     return true;
+  }
+
+  /// The facets nearest the origin of the current grasp's full hull become directions: they
+  /// bound the grasps near it, which are the ones that compete (the evaluator's fast path
+  /// computes epsilon without building these facets).
+  void learn_hull() {
+    const int want = kHullFacets;
+    if (want <= 0 || sh_.type != GraspType::Power || !qualifies(cur_q_)) return;
+    const WrenchMatrix& W = p_.grasp_problem().sample_wrenches();
+    const int m = sh_.m;
+    lw_.hull_points.resize(6, static_cast<Eigen::Index>(sh_.n) * m);
+    for (int l = 0; l < sh_.n; ++l)
+      lw_.hull_points.middleCols(static_cast<Eigen::Index>(l) * m, m) =
+          W.middleCols(static_cast<Eigen::Index>(cur_[static_cast<std::size_t>(l)]) * m, m);
+    if (sh_.linf) return;
+    HullOptions ho;
+    ho.compute_neighbors = false;
+    ho.compute_volume = false;
+    convex_hull(lw_.hull_points, ho, lw_.hull_ws, lw_.hull);
+    const HullResult& h = lw_.hull;
+    const int F = h.num_facets();
+    if (F == 0 || h.rank < 6) return;
+    auto& order = lw_.order;
+    order.resize(static_cast<std::size_t>(F));
+    for (int f = 0; f < F; ++f) order[static_cast<std::size_t>(f)] = f;
+    const int r = std::min(F, want);
+    std::partial_sort(order.begin(), order.begin() + r, order.end(), [&](int x, int y) {
+      const double ox = h.offsets[static_cast<std::size_t>(x)], oy = h.offsets[static_cast<std::size_t>(y)];
+      return ox < oy || (ox == oy && x < y);
+    });
+    for (int t = 0; t < r; ++t)
+      lw_.add_direction(sh_, Eigen::Map<const Wrench>(h.normals.data() + 6 * order[static_cast<std::size_t>(t)]));
   }
 
   void keep_optimum() {
@@ -793,76 +829,6 @@ void parallel_tasks(int count, int threads, Body&& body) {
   for (int t = 0; t < count; ++t) body(t, omp_get_thread_num());
 }
 
-/// All n-subsets of allowed samples (respecting the constraints) whose support bound over
-/// `dirs` exceeds t: for every direction some contact must have support > t there, so the
-/// search branches on the uncovered direction covered by the fewest samples. Stops (returns
-/// what it has, `nodes` > cap) when more than `cap` nodes are visited.
-std::vector<std::vector<int>> enumerate_candidates(const Shared& sh, const std::vector<Wrench>& dirs,
-                                                   double t, std::int64_t cap, std::int64_t& nodes) {
-  const SearchProblem& p = *sh.problem;
-  const int D = static_cast<int>(dirs.size());
-  const int words = (D + 63) / 64;
-  const int K = sh.K, n = sh.n;
-  std::vector<std::uint64_t> bits(static_cast<std::size_t>(K) * words, 0);
-  std::vector<std::vector<int>> cover(static_cast<std::size_t>(D));
-  std::vector<double> col(static_cast<std::size_t>(K));
-  Eigen::RowVectorXd buf;
-  for (int d = 0; d < D; ++d) {
-    sample_support(sh, dirs[static_cast<std::size_t>(d)], buf, col.data());
-    for (int k : p.allowed_samples())
-      if (col[static_cast<std::size_t>(k)] > t) {
-        bits[static_cast<std::size_t>(k) * words + d / 64] |= 1ULL << (d % 64);
-        cover[static_cast<std::size_t>(d)].push_back(k);
-      }
-  }
-  std::vector<std::vector<int>> out;
-  std::vector<int> chosen;
-  std::vector<std::uint64_t> unc(static_cast<std::size_t>(words) * (n + 1));
-  for (int d = 0; d < D; ++d) unc[static_cast<std::size_t>(d / 64)] |= 1ULL << (d % 64);
-  nodes = 0;
-  std::function<void(int)> rec = [&](int depth) {
-    if (++nodes > cap) return;
-    const std::uint64_t* u = unc.data() + static_cast<std::size_t>(depth) * words;
-    int best_d = -1;
-    std::size_t best_size = std::numeric_limits<std::size_t>::max();
-    for (int w = 0; w < words; ++w)
-      for (std::uint64_t x = u[w]; x; x &= x - 1) {
-        const int d = w * 64 + __builtin_ctzll(x);
-        if (cover[static_cast<std::size_t>(d)].size() < best_size) {
-          best_size = cover[static_cast<std::size_t>(d)].size();
-          best_d = d;
-        }
-      }
-    if (best_d < 0) {  // everything covered: the bound passes whatever the rest is
-      if (depth == n) {
-        std::vector<int> s = chosen;
-        std::sort(s.begin(), s.end());
-        out.push_back(s);
-      } else {
-        nodes = cap + 1;  // bound too loose to enumerate
-      }
-      return;
-    }
-    if (depth == n) return;
-    for (int k : cover[static_cast<std::size_t>(best_d)]) {
-      bool ok = true;
-      for (int c : chosen) ok = ok && p.pair_ok(k, c);
-      if (!ok) continue;
-      std::uint64_t* next = unc.data() + static_cast<std::size_t>(depth + 1) * words;
-      const std::uint64_t* a = bits.data() + static_cast<std::size_t>(k) * words;
-      for (int w = 0; w < words; ++w) next[w] = u[w] & ~a[w];
-      chosen.push_back(k);
-      rec(depth + 1);
-      chosen.pop_back();
-      if (nodes > cap) return;
-    }
-  };
-  rec(0);
-  std::sort(out.begin(), out.end());
-  out.erase(std::unique(out.begin(), out.end()), out.end());
-  return out;
-}
-
 }  // namespace
 
 SearchResult run_default(const SearchProblem& problem, const SearchOptions& options,
@@ -898,7 +864,7 @@ SearchResult run_default(const SearchProblem& problem, const SearchOptions& opti
   // Pure force and pure torque directions spread over the sphere (a Fibonacci lattice):
   // they cut candidates whose force (or torque) parts cannot positively span R^3.
   {
-    const int count = std::getenv("GT_SPHERE") ? std::atoi(std::getenv("GT_SPHERE")) : 32;
+    const int count = kSphere;
     const double golden = M_PI * (3.0 - std::sqrt(5.0));
     for (int part = 0; part < 2; ++part)
       for (int j = 0; j < count; ++j) {
@@ -970,7 +936,6 @@ SearchResult run_default(const SearchProblem& problem, const SearchOptions& opti
   const std::int64_t local_budget = std::max<std::int64_t>(budget - used, M);
   std::vector<LocalWorkspace> lws(static_cast<std::size_t>(threads));
   int tasks_done = 0;
-  std::vector<std::vector<Wrench>> learned_all;
   for (int round = 0; !control.stop; ++round) {
     std::vector<TaskResult> local(static_cast<std::size_t>(M));
     parallel_tasks(M, threads, [&](int s, int thread) {
@@ -988,7 +953,6 @@ SearchResult run_default(const SearchProblem& problem, const SearchOptions& opti
           std::vector<int> g(static_cast<std::size_t>(sh.n));
           if (random_grasp(problem, rng, g.data())) ls.run(g, nullptr);
         }
-        out.learned.assign(lw.dirs.begin() + static_cast<std::ptrdiff_t>(sh.base_dirs.size()), lw.dirs.end());
       } catch (...) {
         out.error = std::current_exception();
         control.stop = true;
@@ -997,7 +961,6 @@ SearchResult run_default(const SearchProblem& problem, const SearchOptions& opti
     rethrow(local);
     tasks_done += M;
     for (auto& t : local) {
-      learned_all.push_back(t.learned);
       result.stats.force_closure += t.force_closure;
       result.stats.pruned += t.pruned;
       for (auto& r : t.optima) ggl.push_back(std::move(r));
@@ -1009,21 +972,6 @@ SearchResult run_default(const SearchProblem& problem, const SearchOptions& opti
     if (!timed_only) break;
   }
   result.stats.tasks = kSeedTasks + tasks_done;
-  if (std::getenv("GT_BNB") && sh.type == GraspType::Power && !sh.linf && !ggl.empty()) {
-    std::vector<Wrench> dirs = sh.base_dirs;
-    for (auto& t : learned_all)
-      for (const Wrench& u : t) {
-        bool novel = true;
-        for (const Wrench& d : dirs) novel = novel && d.dot(u) <= 0.99;
-        if (novel && dirs.size() < 512) dirs.push_back(u);
-      }
-    const double tt = ggl.front().quality.epsilon * std::atof(std::getenv("GT_BNB"));
-    const auto t0 = std::chrono::steady_clock::now();
-    std::int64_t nodes = 0;
-    const std::vector<std::vector<int>> cands = enumerate_candidates(sh, dirs, tt, 2000000, nodes);
-    fprintf(stderr, "bnb: dirs %zu t %.4f candidates %zu nodes %lld time %.3f\n", dirs.size(), tt, cands.size(),
-            (long long)nodes, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-  }
   normalise_ggl(ggl, sh.type, ggl_size);
   return result;
 }

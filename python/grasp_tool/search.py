@@ -331,7 +331,7 @@ def optimize(obj, *, contacts=3, mu=0.5, grasp="power", strategy="default", seed
             raw = _core.optimize_grasp(
                 problem, n, _core.GraspType.Power if t == "power" else _core.GraspType.Precision,
                 max_aperture, min_spacing, boxes, allowed, neighbors, strat, seed, max_evaluations,
-                max_seconds, nthreads, ggl, 6, 40, 0.1, 0.25, 16, progress)
+                max_seconds, nthreads, ggl, progress=progress)
             results.append(_result(raw, points, normals, options.f_max, m, t, strategy, n, seed,
                                    gws_label, c))
     if len(results) == 1 and not isinstance(mu, (list, tuple, np.ndarray)) and grasp != "both":

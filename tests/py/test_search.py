@@ -122,12 +122,19 @@ def test_constraints_are_respected(hammer_small):
 
 
 def test_external_wrench_condition_two(hammer_small):
-    res = gt.optimize(hammer_small, budget=500, external_wrench="gravity")
-    w = gt.gravity_wrench(hammer_small.mass, point=hammer_small.center_of_mass,
-                          center=hammer_small.center_of_mass, torque_scale=hammer_small.radius)
-    q = gt.grasp_quality(res.best.points, res.best.normals, mu=0.5, torque_scale=hammer_small.radius,
-                         external_wrench=w)
-    assert q.force_closure and q.external_ok
+    # The hammer weighs m g = 2.54 N. Under the L1 GWS the force part of W is a convex
+    # combination of cone edges of length f_max sqrt(1 + mu^2): at most 1.12 N for f_max = 1,
+    # so no grasp can hold it; with f_max = 5 some do, and they must satisfy condition 2.
+    res = gt.optimize(hammer_small, budget=300, external_wrench="gravity")
+    assert not res.found
+    res = gt.optimize(hammer_small, budget=500, external_wrench="gravity", f_max=5.0)
+    assert res.found
+    w = gt.quality.gravity_wrench(hammer_small.mass, point=hammer_small.center_of_mass,
+                                  center=hammer_small.center_of_mass, torque_scale=hammer_small.radius)
+    for idx in res.ggl.indices:
+        q = gt.grasp_quality(hammer_small.samples.points[idx], hammer_small.samples.normals[idx],
+                             mu=0.5, f_max=5.0, torque_scale=hammer_small.radius, external_wrench=w)
+        assert q.force_closure and q.external_ok
 
 
 def exhaustive(obj, n, mu, grasp):

@@ -94,7 +94,12 @@ class SearchProblem {
   int num_neighbors() const { return knn_k_; }
   /// True when samples a and b may be contacts of the same grasp (distinct, spacing and
   /// aperture respected).
-  bool pair_ok(int a, int b) const;
+  bool pair_ok(int a, int b) const {
+    if (a == b) return false;
+    if (!limits_) return true;
+    const double d2 = (problem_.points().col(a) - problem_.points().col(b)).squaredNorm();
+    return d2 >= min2_ && d2 <= max2_;
+  }
   /// True when the n indices are allowed, pairwise distinct and respect the constraints.
   bool grasp_ok(const int* indices) const;
 
@@ -109,6 +114,8 @@ class SearchProblem {
   std::vector<int> by_norm_;
   std::vector<int> knn_;
   int knn_k_ = 0;
+  bool limits_ = false;  // an aperture or spacing limit is set
+  double min2_ = 0.0, max2_ = std::numeric_limits<double>::infinity();
 };
 
 /// One grasp of a result: contact indices into the sample and their evaluation.
@@ -179,9 +186,9 @@ struct SearchOptions {
 
   // The default strategy.
   /// Share of the evaluation budget spent on the random seeding GGL (0..1).
-  double seed_fraction = 0.25;
+  double seed_fraction = 0.1;
   /// Independent local searches started from the best distinct GGL rows.
-  int starts = 16;
+  int starts = 8;
 };
 
 /// Runs a search. Every evaluated grasp respects the constraints, so every returned one
