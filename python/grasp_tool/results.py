@@ -170,7 +170,7 @@ def ggl_rows(ggl, top: int) -> list[dict]:
         return []
     indices = _get(ggl, "indices")
     values = _get(ggl, "quality", "qualities")
-    if indices is None or values is None:
+    if indices is None or values is None or len(np.asarray(values)) == 0:
         return []
     values = np.asarray(values, dtype=float).ravel()
     indices = np.asarray(indices)
