@@ -5,8 +5,9 @@ reference of tests/py/test_quality.py measured in the same run.
 
     .venv/bin/python bench/bench_quality.py [--quick] [--write docs/benchmarks.md]
 
-Figures are medians over repeats of the wall time of one evaluate_grasps call (k grasps);
-"per core" divides the 2-thread rate by 2. The machine is shared: read ratios, not absolutes.
+Figures are medians over repeats of one evaluate_grasps call (k grasps): per-core rates from
+the process CPU time (all threads), wall-time rates beside them. The machine is shared: read
+ratios, not absolutes.
 """
 from __future__ import annotations
 
@@ -44,12 +45,14 @@ def cpu_name():
 
 
 def timed(fn, repeats):
-    times = []
+    """Median wall time and median process CPU time (all threads) of fn()."""
+    walls, cpus = [], []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         out = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), out
+        walls.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
+    return statistics.median(walls), statistics.median(cpus), out
 
 
 def main(argv=None):
@@ -75,12 +78,12 @@ def main(argv=None):
         grasps = rng.integers(0, len(points), size=(k, n))
         kw = dict(mu=mu, cone_edges=m, torque_scale=rho, center=center)
         gt.evaluate_grasps(points, normals, grasps[:2000], threads=1, **kw)  # warm-up
-        t1, r1 = timed(lambda: gt.evaluate_grasps(points, normals, grasps, threads=1, **kw), repeats)
-        t2, r2 = timed(lambda: gt.evaluate_grasps(points, normals, grasps, threads=2, **kw), repeats)
+        t1, c1, r1 = timed(lambda: gt.evaluate_grasps(points, normals, grasps, threads=1, **kw), repeats)
+        t2, c2, r2 = timed(lambda: gt.evaluate_grasps(points, normals, grasps, threads=2, **kw), repeats)
         assert np.array_equal(r1.force_closure, r2.force_closure)
         assert r1.epsilon.tobytes() == r2.epsilon.tobytes()
         sub = grasps[:k_ref]
-        t_ref, ref = timed(lambda: [ref_quality(points[g], normals[g], mu, m, rho, center, "L1")
+        t_ref, c_ref, ref = timed(lambda: [ref_quality(points[g], normals[g], mu, m, rho, center, "L1")
                                     for g in sub], 1)
         ref_fc = np.array([r[0] for r in ref])
         ref_eps = np.array([r[1] for r in ref])
@@ -89,10 +92,12 @@ def main(argv=None):
         s = r1.stats
         rows.append(dict(
             n=n, k=k, fc=float(r1.force_closure.mean()),
-            one=k / t1, two=k / t2, ref=k_ref / t_ref, agree=agree, stats=s))
-        print(f"n={n}: 1 thread {k / t1:,.0f}/s, 2 threads {k / t2:,.0f}/s "
-              f"({k / t2 / 2:,.0f}/s per core), scipy reference {k_ref / t_ref:,.1f}/s, "
-              f"ratio {t_ref / k_ref / (t1 / k):,.0f}x, FC {r1.force_closure.mean():.1%}, "
+            one=k / c1, one_wall=k / t1, two_wall=k / t2, two_core=k / c2, ref=k_ref / c_ref,
+            agree=agree, stats=s))
+        print(f"n={n}: 1 thread {k / c1:,.0f}/s CPU ({k / t1:,.0f}/s wall), 2 threads "
+              f"{k / t2:,.0f}/s wall ({k / c2:,.0f}/s per core CPU), scipy reference "
+              f"{k_ref / c_ref:,.1f}/s CPU, ratio {c_ref / k_ref / (c1 / k):,.0f}x, "
+              f"FC {r1.force_closure.mean():.1%}, "
               f"agree {agree}, stages {s}", flush=True)
 
     text = render(rows, k, k_ref, repeats, args.quick)
@@ -118,25 +123,28 @@ def render(rows, k, k_ref, repeats, quick):
     lines = [
         f"Measured {now} on {cpu_name()} ({os.cpu_count()} cores, shared with other jobs), "
         f"{gxx}, Release; numpy {np.__version__}, scipy {__import__('scipy').__version__}"
-        f"{' (quick run)' if quick else ''}.",
+        f"{' (quick run)' if quick else ''}; load average at the end "
+        f"{', '.join(f'{x:.1f}' for x in os.getloadavg())}.",
         "",
         "Command (from the repository root): `.venv/bin/python bench/bench_quality.py "
         "--write docs/benchmarks.md`",
         "",
         f"Random grasps (uniform over 4096 area-weighted trimesh samples of `048_hammer.stl`, "
         f"inward normals, rho = object radius, c = centre of mass), mu = 0.5, m = 8, L1 GWS. Ours: "
-        f"one `evaluate_grasps` call on {k:,} grasps, median of {repeats} runs (wall time, "
-        f"includes the Python call). Reference: the scipy ConvexHull implementation of "
-        f"`tests/py/test_quality.py` on the first {k_ref} of them (one run); \"agree\" checks "
-        f"force closure and epsilon (1e-9) on those.",
+        f"one `evaluate_grasps` call on {k:,} grasps (includes the Python call), median of "
+        f"{repeats} runs. Rates per core divide by the process CPU time of all threads (it "
+        f"leaves out time other jobs hold the cores); wall-time rates beside them. Reference: "
+        f"the scipy ConvexHull implementation of `tests/py/test_quality.py` on the first "
+        f"{k_ref} of them (one run, CPU time); \"agree\" checks force closure and epsilon "
+        f"(1e-9) on those. Ratio = ours (1 thread) / reference, both CPU time.",
         "",
-        "| contacts | FC | ours 1 thread /s | ours 2 threads /s | per core (2 threads) | scipy ref /s | ours / ref | agree |",
-        "|---|---|---|---|---|---|---|---|",
+        "| contacts | FC | 1 thread /s per core | 1 thread /s wall | 2 threads /s per core | 2 threads /s wall | scipy ref /s | ours / ref | agree |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
-        lines.append(f"| {r['n']} | {r['fc']:.1%} | {r['one']:,.0f} | {r['two']:,.0f} | "
-                     f"{r['two'] / 2:,.0f} | {r['ref']:,.1f} | {r['one'] / r['ref']:,.0f}x | "
-                     f"{'yes' if r['agree'] else 'NO'} |")
+        lines.append(f"| {r['n']} | {r['fc']:.1%} | {r['one']:,.0f} | {r['one_wall']:,.0f} | "
+                     f"{r['two_core']:,.0f} | {r['two_wall']:,.0f} | {r['ref']:,.1f} | "
+                     f"{r['one'] / r['ref']:,.0f}x | {'yes' if r['agree'] else 'NO'} |")
     lines += ["", "Fast-path decisions (fraction of the grasps of one run): rejected by the rank, "
               "the 3-D force and torque tests and the exact 6-D test (separation, or a "
               "supporting plane through the origin); decided by the expanding polytope "
@@ -152,7 +160,7 @@ def render(rows, k, k_ref, repeats, quick):
                      f"{s['force_closure'] / e:.1%} |")
     target = rows[0]["one"] >= 50000 and rows[0]["one"] / rows[0]["ref"] >= 50
     lines += ["", f"Target (issue 3: >= 50,000 3-contact grasps/s per core and >= 50x the reference): "
-              f"{'met' if target else 'NOT met'} (1 thread: {rows[0]['one']:,.0f}/s, "
+              f"{'met' if target else 'NOT met'} (1 thread: {rows[0]['one']:,.0f}/s per core, "
               f"{rows[0]['one'] / rows[0]['ref']:,.0f}x)."]
     return "\n".join(lines)
 

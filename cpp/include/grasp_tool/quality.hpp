@@ -34,7 +34,9 @@ enum class DecisionStage : std::uint8_t {
   Degenerate = 0,   ///< rank < 6 (no hull needed)
   ForceTest = 1,    ///< origin not strictly inside the 3-D hull of the force parts
   TorqueTest = 2,   ///< origin not strictly inside the 3-D hull of the torque parts
-  ExactTest = 3,    ///< origin certified outside conv(W) by the 6-D distance test
+  /// Origin certified outside conv(W) by the 6-D distance test, or certified on its
+  /// boundary by a supporting plane through it (e.g. a friction-antipodal contact pair).
+  ExactTest = 3,
   FullHull = 4,     ///< decided from the full hull
   /// Decided by the polytope expanded towards its nearest facet (epsilon without the full
   /// hull; num_facets and volume are 0 then).
