@@ -15,7 +15,10 @@
 // O(d) instead of a d x d solve (for df >= 0 > dg a positive combination of outward
 // normals). A bound on its error at the vertices is propagated from the parents'; when
 // rounding has accumulated the hyperplane is recomputed from the vertices. New facets are
-// joined to each other by walking around (d-3)-faces through the visible region.
+// joined to each other by matching their ridges' keys (vertex bit sets) in a hash table.
+// The hot loops are written branch-free where the branch would be unpredictable (is this
+// neighbour visible? is this ridge's partner already in the table?): for 24-64 points in 6-D
+// a mispredicted branch costs more than the arithmetic it would skip.
 
 #include "hull_linalg.hpp"
 #include "hull_workspace.hpp"
@@ -39,9 +42,9 @@ class QuickHull {
 
   QuickHull(HullWorkspace::Impl& w, const double* points, Eigen::Index stride, int d, int n,
             double tol, double scale)
-      : w_(w), p_(points), stride_(stride), d_(dim_of<D>(d)), n_(n), tol_(tol),
+      : w_(w), p_(points), stride_(stride), drt_(dim_of<D>(d)), n_(n), tol_(tol),
         rounding_(8.0 * d * std::numeric_limits<double>::epsilon() * scale), coplanar_(tol),
-        ts_(2 * d_ + 4), gs_(d_ + 2) {
+        tsrt_(2 * drt_ + 4), gsrt_(drt_ + 2) {
     bind_pool();
   }
 
@@ -49,13 +52,22 @@ class QuickHull {
   /// w.simplex (d + 1 point ids). Throws std::runtime_error if the facet complex breaks
   /// (never seen; a guard against a silently wrong hull).
   void build() {
-    const int d = d_;
+    const int d = d_();
     w_.pool_size = 0;
     w_.free_ids.clear();
     w_.pending.clear();
     if (static_cast<int>(w_.next.size()) < n_) w_.next.resize(n_);
     if (static_cast<int>(w_.flag.size()) < n_) w_.flag.resize(n_);
     reserve_pool(4 * (d + 1));
+    // Ridge-key codes of the points (link_cone): bits when they fit in 64, else hashes.
+    exact_codes_ = n_ <= 64;
+    if (static_cast<int>(w_.code.size()) < n_) w_.code.resize(n_);
+    for (int i = 0; i < n_; ++i) {
+      std::uint64_t z = std::uint64_t(i) + 0x9E3779B97F4A7C15ull;  // splitmix64
+      z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+      z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+      w_.code[i] = exact_codes_ ? (std::uint64_t(1) << i) : (z ^ (z >> 31));
+    }
 
     // Interior point: the centroid of the initial simplex; every later hull contains it.
     interior_.setZero(d);
@@ -111,16 +123,16 @@ class QuickHull {
 
   int pool_size() const { return w_.pool_size; }
   bool alive(int f) const { return (flags(f) & kAlive) != 0; }
-  const int* verts(int f) const { return T_ + std::ptrdiff_t(f) * ts_; }
-  const int* neighbors(int f) const { return T_ + std::ptrdiff_t(f) * ts_ + d_; }
-  CMap normal(int f) const { return CMap(G_ + std::ptrdiff_t(f) * gs_, d_); }
-  double offset(int f) const { return G_[std::ptrdiff_t(f) * gs_ + d_]; }
-  CMap pt(int i) const { return CMap(p_ + std::ptrdiff_t(i) * stride_, d_); }
+  const int* verts(int f) const { return T_ + std::ptrdiff_t(f) * ts_(); }
+  const int* neighbors(int f) const { return T_ + std::ptrdiff_t(f) * ts_() + d_(); }
+  CMap normal(int f) const { return CMap(G_ + std::ptrdiff_t(f) * gs_(), d_()); }
+  double offset(int f) const { return G_[std::ptrdiff_t(f) * gs_() + d_()]; }
+  CMap pt(int i) const { return CMap(p_ + std::ptrdiff_t(i) * stride_, d_()); }
   const Vec& interior() const { return interior_; }
 
   /// Sign of det[a, v1 - v0, ..., v_{d-1} - v0]: > 0 is the orientation the hull keeps.
   double orientation(int f) const {
-    const int d = d_;
+    const int d = d_();
     double m[kMaxHullDim * kMaxHullDim];
     const int* v = verts(f);
     for (int j = 0; j < d; ++j) m[j] = normal(f)(j);
@@ -133,7 +145,7 @@ class QuickHull {
   /// times (d-1)! times the facet's (d-1)-volume, which is that of its projection along the
   /// axis i where |a_i| is largest, divided by |a_i| (a (d-1) x (d-1) determinant, not d x d).
   double cone_volume(int f) const {
-    const int d = d_;
+    const int d = d_();
     const auto a = normal(f);
     int i = 0;
     for (int j = 1; j < d; ++j)
@@ -151,28 +163,32 @@ class QuickHull {
   double distance(int f, int q) const { return normal(f).dot(pt(q)) - offset(f); }
 
  private:
+  // Compile-time constants for a fixed D: unrolled loops and constant record strides.
+  int d_() const { return D == Eigen::Dynamic ? drt_ : D; }
+  int ts_() const { return D == Eigen::Dynamic ? tsrt_ : 2 * D + 4; }
+  int gs_() const { return D == Eigen::Dynamic ? gsrt_ : D + 2; }
   static constexpr int kVisible = 1, kAlive = 2;
 
   // Topology record: verts[d], nb[d], mark, flags | apex_slot << 8, apex distance (a double
   // in two ints, accessed by memcpy).
-  int* vmut(int f) { return T_ + std::ptrdiff_t(f) * ts_; }
-  int* nbmut(int f) { return T_ + std::ptrdiff_t(f) * ts_ + d_; }
-  int nb(int f, int j) const { return T_[std::ptrdiff_t(f) * ts_ + d_ + j]; }
-  unsigned& mark(int f) { return reinterpret_cast<unsigned&>(T_[std::ptrdiff_t(f) * ts_ + 2 * d_]); }
-  int flags(int f) const { return T_[std::ptrdiff_t(f) * ts_ + 2 * d_ + 1]; }
-  int& flags_mut(int f) { return T_[std::ptrdiff_t(f) * ts_ + 2 * d_ + 1]; }
+  int* vmut(int f) { return T_ + std::ptrdiff_t(f) * ts_(); }
+  int* nbmut(int f) { return T_ + std::ptrdiff_t(f) * ts_() + d_(); }
+  int nb(int f, int j) const { return T_[std::ptrdiff_t(f) * ts_() + d_() + j]; }
+  unsigned& mark(int f) { return reinterpret_cast<unsigned&>(T_[std::ptrdiff_t(f) * ts_() + 2 * d_()]); }
+  int flags(int f) const { return T_[std::ptrdiff_t(f) * ts_() + 2 * d_() + 1]; }
+  int& flags_mut(int f) { return T_[std::ptrdiff_t(f) * ts_() + 2 * d_() + 1]; }
   bool visible(int f) const { return (flags(f) & kVisible) != 0; }
   int apex_slot(int f) const { return flags(f) >> 8; }
   double apex_dist(int f) const {
     double x;
-    std::memcpy(&x, T_ + std::ptrdiff_t(f) * ts_ + 2 * d_ + 2, sizeof x);
+    std::memcpy(&x, T_ + std::ptrdiff_t(f) * ts_() + 2 * d_() + 2, sizeof x);
     return x;
   }
-  void set_apex_dist(int f, double x) { std::memcpy(T_ + std::ptrdiff_t(f) * ts_ + 2 * d_ + 2, &x, sizeof x); }
+  void set_apex_dist(int f, double x) { std::memcpy(T_ + std::ptrdiff_t(f) * ts_() + 2 * d_() + 2, &x, sizeof x); }
   // Geometry record: normal[d], offset, error bound.
-  MMap normal_mut(int f) { return MMap(G_ + std::ptrdiff_t(f) * gs_, d_); }
-  double& offset_mut(int f) { return G_[std::ptrdiff_t(f) * gs_ + d_]; }
-  double& err(int f) { return G_[std::ptrdiff_t(f) * gs_ + d_ + 1]; }
+  MMap normal_mut(int f) { return MMap(G_ + std::ptrdiff_t(f) * gs_(), d_()); }
+  double& offset_mut(int f) { return G_[std::ptrdiff_t(f) * gs_() + d_()]; }
+  double& err(int f) { return G_[std::ptrdiff_t(f) * gs_() + d_() + 1]; }
 
   /// Records start on 64-byte boundaries (the buffers carry 64 bytes of slack for that).
   void bind_pool() {
@@ -185,8 +201,8 @@ class QuickHull {
     // Bounded by every per-facet buffer: a workspace used in another dimension before has
     // records of another size.
     capacity_ = w_.topo.empty() ? 0
-                                : static_cast<int>(std::min({(w_.topo.size() - 16) / ts_,
-                                                             (w_.geo.size() - 8) / gs_,
+                                : static_cast<int>(std::min({(w_.topo.size() - 16) / ts_(),
+                                                             (w_.geo.size() - 8) / gs_(),
                                                              w_.out_head.size()}));
   }
 
@@ -195,13 +211,13 @@ class QuickHull {
     const std::size_t n = std::max<std::size_t>(nf, 2 * std::size_t(capacity_));
     // Keep the records of the facets built so far (alloc grows the pool mid-build).
     const std::size_t used = std::size_t(w_.pool_size);
-    std::vector<int> topo(n * ts_ + 16);
-    std::vector<double> geo(n * gs_ + 8);
+    std::vector<int> topo(n * ts_() + 16);
+    std::vector<double> geo(n * gs_() + 8);
     if (used > 0) {
       int* t = topo.data() + ((64 - reinterpret_cast<std::uintptr_t>(topo.data()) % 64) % 64) / 4;
       double* g = geo.data() + ((64 - reinterpret_cast<std::uintptr_t>(geo.data()) % 64) % 64) / 8;
-      std::memcpy(t, T_, used * ts_ * sizeof(int));
-      std::memcpy(g, G_, used * gs_ * sizeof(double));
+      std::memcpy(t, T_, used * ts_() * sizeof(int));
+      std::memcpy(g, G_, used * gs_() * sizeof(double));
     }
     w_.topo.swap(topo);
     w_.geo.swap(geo);
@@ -242,7 +258,7 @@ class QuickHull {
 
   /// Hyperplane through the facet's d vertices, oriented away from the interior point.
   bool hyperplane_from_vertices(int f) {
-    const int d = d_;
+    const int d = d_();
     double m[kMaxHullDim * kMaxHullDim];
     const int* v = verts(f);
     for (int r = 1; r < d; ++r)
@@ -265,7 +281,7 @@ class QuickHull {
 
   double residual(int f) const {
     double r = 0.0;
-    for (int j = 0; j < d_; ++j) r = std::max(r, std::abs(distance(f, verts(f)[j])));
+    for (int j = 0; j < d_(); ++j) r = std::max(r, std::abs(distance(f, verts(f)[j])));
     return r;
   }
 
@@ -277,91 +293,200 @@ class QuickHull {
   }
 
   void add_point(int f0) {
-    const int d = d_;
     const int p = w_.furthest[f0];
+    find_visible(f0, p);
+    build_cone(p);
+    if (exact_codes_)
+      link_cone<true>();
+    else
+      link_cone<false>();
+    reassign_outside(p);
+  }
 
-    // 1. Visible facets: breadth-first from f0. A facet is visible when p is above it or
-    //    on its hyperplane within tol: then p is at least tol below every horizon facet,
-    //    so the new ridges there are convex by a margin that rounding cannot undo (the
-    //    visible region stays a topological ball for degenerate input), and p is at least
-    //    tol off the affine hull of every horizon ridge (no flat new facet).
+  /// 1. The facets visible from p: breadth-first from f0 over facet neighbours, into
+  ///    w.vis_list[0 .. num_visible_). A facet is visible when p is above it or on its
+  ///    hyperplane within tol: then p is at least tol below every horizon facet, so the new
+  ///    ridges there are convex by a margin that rounding cannot undo (the visible region
+  ///    stays a topological ball for degenerate input), and p is at least tol off the affine
+  ///    hull of every horizon ridge (no flat new facet).
+  ///    Branch-free: every neighbour's distance, mark and flag are written whether it was seen
+  ///    before or not (the same values again), and it is appended to the list always but
+  ///    counted only when new and visible; visibility is unpredictable, a mispredicted branch
+  ///    costs more than the 6-D dot product.
+  void find_visible(int f0, int p) {
+    const int d = d_();
     next_epoch();
     const unsigned ep = w_.epoch;
     const auto P = pt(p);
-    w_.vis_list.clear();
-    w_.vis_list.push_back(f0);
+    if (static_cast<int>(w_.vis_list.size()) < w_.pool_size + 1) w_.vis_list.resize(2 * w_.pool_size + 1);
+    int* vis = w_.vis_list.data();
+    vis[0] = f0;
+    int nv = 1;
     mark(f0) = ep;
     flags_mut(f0) |= kVisible;
     set_apex_dist(f0, w_.furthest_dist[f0]);
-    for (std::size_t i = 0; i < w_.vis_list.size(); ++i) {
-      const int f = w_.vis_list[i];
+    for (int i = 0; i < nv; ++i) {
+      const int f = vis[i];
       for (int j = 0; j < d; ++j) {
         const int g = nb(f, j);
-        if (mark(g) == ep) continue;
-        mark(g) = ep;
+        const bool seen = mark(g) == ep;
         const double dist = normal(g).dot(P) - offset(g);
+        const bool v = dist > -coplanar_;
+        mark(g) = ep;
         set_apex_dist(g, dist);
-        if (dist > -coplanar_) {
-          flags_mut(g) |= kVisible;
-          w_.vis_list.push_back(g);
-        } else {
-          flags_mut(g) &= ~kVisible;
-        }
+        flags_mut(g) = (flags(g) & ~kVisible) | (v ? kVisible : 0);
+        vis[nv] = g;
+        nv += (!seen) & v;
       }
     }
+    num_visible_ = nv;
+  }
 
-    // 2. The cone over the horizon. New facets come from the free list as it was before this
-    //    step (the visible facets are freed only at the end).
-    w_.new_list.clear();
-    w_.new_parent.clear();
-    if (w_.new_begin.size() < w_.vis_list.size() + 1) w_.new_begin.resize(2 * w_.vis_list.size() + 1);
-    for (std::size_t i = 0; i < w_.vis_list.size(); ++i) {
-      const int f = w_.vis_list[i];
-      w_.new_begin[i] = static_cast<int>(w_.new_list.size());
+  /// 2. The cone over the horizon: each visible facet f with a non-visible neighbour g
+  ///    across the ridge opposite slot k gives new facet "f with slot k replaced by p". The
+  ///    horizon pairs are collected first (branch-free), then the facets are built; new
+  ///    facets come from the free list as it was before this step (the visible facets are
+  ///    freed only at the end). w.new_begin[i] is the first new facet of visible facet i.
+  void build_cone(int p) {
+    const int d = d_();
+    const int nv = num_visible_;
+    const int* vis = w_.vis_list.data();
+    if (static_cast<int>(w_.horizon.size()) < nv * d) w_.horizon.resize(2 * nv * d);
+    if (static_cast<int>(w_.new_begin.size()) < nv + 1) w_.new_begin.resize(2 * nv + 1);
+    int* hz = w_.horizon.data();
+    int nh = 0;
+    for (int i = 0; i < nv; ++i) {
+      const int f = vis[i];
+      w_.new_begin[i] = nh;
       for (int k = 0; k < d; ++k) {
-        const int g = nb(f, k);
-        if (visible(g)) continue;
-        const int nf = alloc();  // may move the pool: no record pointers held across it
-        int* v = vmut(nf);
-        int* n = nbmut(nf);
-        const int* fv = verts(f);
-        for (int j = 0; j < d; ++j) {
-          v[j] = fv[j];
-          n[j] = -1;
-        }
-        v[k] = p;
-        flags_mut(nf) = kAlive | (k << 8);
-        mark(nf) = ep;  // marked and not visible: a link into the cone
-        n[k] = g;
-        nbmut(g)[find_slot(neighbors(g), f)] = nf;
-        nbmut(f)[k] = nf;  // f is going: its horizon links now lead to the cone
-        // dg <= -tol: p is off aff(ridge) by at least tol, so the pencil member is well
-        // defined. df < 0 (f visible as coplanar) can flip it: orient by the interior point.
-        const double df = apex_dist(f), dg = apex_dist(g);
-        MMap a = normal_mut(nf);
-        a = df * normal(g) - dg * normal(f);
-        const double b = df * offset(g) - dg * offset(f);
-        double len = a.norm();
-        if (a.dot(interior_) > b) len = -len;
-        a /= len;
-        offset_mut(nf) = b / len;
-        // Error on the vertices: the parents' on the ridge, plus rounding (p is exact).
-        const double alen = std::abs(len);
-        err(nf) = (std::abs(df) * err(g) + std::abs(dg) * err(f)) / alen +
-                  rounding_ * (1.0 + (std::abs(df) + std::abs(dg)) / alen);
-        if (err(nf) > 1e-2 * tol_) refine(nf);
-        w_.new_list.push_back(nf);
-        w_.new_parent.push_back(f);
+        hz[nh] = (f << 3) | k;
+        nh += !visible(nb(f, k));
       }
     }
-    w_.new_begin[w_.vis_list.size()] = static_cast<int>(w_.new_list.size());
+    w_.new_begin[nv] = nh;
+    w_.new_list.resize(nh);
+    for (int h = 0; h < nh; ++h) {
+      const int f = hz[h] >> 3, k = hz[h] & 7;
+      const int g = nb(f, k);
+      const int nf = alloc();  // may move the pool: no record pointers held across it
+      int* v = vmut(nf);
+      int* n = nbmut(nf);
+      const int* fv = verts(f);
+      for (int j = 0; j < d; ++j) {
+        v[j] = fv[j];
+        n[j] = -1;
+      }
+      v[k] = p;
+      flags_mut(nf) = kAlive | (k << 8);
+      n[k] = g;
+      nbmut(g)[find_slot(neighbors(g), f)] = nf;
+      // The new hyperplane is the member of the pencil through the ridge (spanned by f's and
+      // g's) that contains p. dg <= -tol: p is off aff(ridge) by at least tol, so it is well
+      // defined. df < 0 (f visible as coplanar) can flip it: orient by the interior point.
+      const double df = apex_dist(f), dg = apex_dist(g);
+      MMap a = normal_mut(nf);
+      a = df * normal(g) - dg * normal(f);
+      const double b = df * offset(g) - dg * offset(f);
+      double len = a.norm();
+      if (a.dot(interior_) > b) len = -len;
+      a /= len;
+      offset_mut(nf) = b / len;
+      // Error on the vertices: the parents' on the ridge, plus rounding (p is exact).
+      const double alen = std::abs(len);
+      err(nf) = (std::abs(df) * err(g) + std::abs(dg) * err(f)) / alen +
+                rounding_ * (1.0 + (std::abs(df) + std::abs(dg)) / alen);
+      if (err(nf) > 1e-2 * tol_) refine(nf);
+      w_.new_list[h] = nf;
+    }
+  }
 
-    // 3. Join the new facets across their ridges through p.
-    link_new_facets();
-
-    // 4. Outside sets of the visible facets go to the new facets (or are inside now).
+  /// 3. Joins the new facets across their ridges through p. A ridge of new facet nf is nf
+  ///    minus one vertex s (s != its apex slot); it is keyed by the sum of its vertices'
+  ///    codes (w.code: bit i for n <= 64, which makes keys exact; else 64-bit hashes, and the
+  ///    vertex sets are compared on a key match). Every ridge must be met exactly twice, in
+  ///    an open-addressing table; for exact keys the insert-or-match is branch-free (which
+  ///    of the two happens is unpredictable).
+  template <bool Exact>
+  void link_cone() {
+    const int d = d_();
     const int nn = static_cast<int>(w_.new_list.size());
-    for (std::size_t i = 0; i < w_.vis_list.size(); ++i) {
+    const int want = 2 * nn * (d - 1);
+    int bits = 4;
+    while ((1 << bits) < want) ++bits;
+    const std::size_t size = std::size_t(1) << bits, mask = size - 1;
+    if (w_.ridge_key.size() < size) {
+      w_.ridge_key.resize(size);
+      w_.ridge_val.resize(size);
+    }
+    std::uint64_t* key = w_.ridge_key.data();
+    int* val = w_.ridge_val.data();
+    std::fill(val, val + size, -1);  // -1 empty, -2 matched, else facet << 3 | slot
+    const std::uint64_t* code = w_.code.data();
+    int open = 0;
+    bool bad = false;
+    for (int i = 0; i < nn; ++i) {
+      const int nf = w_.new_list[i], k = apex_slot(nf);
+      const int* v = verts(nf);
+      std::uint64_t h = 0;
+      for (int j = 0; j < d; ++j) h += code[v[j]];
+      for (int u = 0; u + 1 < d; ++u) {
+        const int s = u + (u >= k);
+        const std::uint64_t r = h - code[v[s]];
+        std::size_t t = (r * 0x9E3779B97F4A7C15ull) >> (64 - bits);
+        int e;
+        if (Exact) {
+          for (;; t = (t + 1) & mask) {
+            e = val[t];
+            if (e == -1 || key[t] == r) break;
+          }
+          const bool match = e >= 0;
+          bad |= e == -2;  // a third facet on this ridge
+          const int g = match ? (e >> 3) : nf, gs = match ? (e & 7) : s;
+          nbmut(g)[gs] = nf;              // unmatched: a scratch write, overwritten next
+          nbmut(nf)[s] = match ? g : -1;
+          key[t] = r;
+          val[t] = match ? -2 : ((nf << 3) | s);
+          open += match ? -1 : 1;
+        } else {
+          for (;; t = (t + 1) & mask) {
+            e = val[t];
+            if (e == -1 || (key[t] == r && (e < 0 || same_ridge(nf, s, e >> 3, e & 7)))) break;
+          }
+          if (e == -2) bad = true;
+          if (e >= 0) {
+            nbmut(e >> 3)[e & 7] = nf;
+            nbmut(nf)[s] = e >> 3;
+            val[t] = -2;
+            --open;
+          } else {
+            key[t] = r;
+            val[t] = (nf << 3) | s;
+            ++open;
+          }
+        }
+      }
+    }
+    if (bad || open != 0) topology_failure();
+  }
+
+  /// Whether facet a minus its slot sa has the vertices of facet b minus its slot sb.
+  bool same_ridge(int a, int sa, int b, int sb) const {
+    const int* va = verts(a);
+    const int* vb = verts(b);
+    for (int j = 0; j < d_(); ++j) {
+      if (j == sa) continue;
+      bool found = false;
+      for (int t = 0; t < d_(); ++t) found |= (t != sb) & (vb[t] == va[j]);
+      if (!found) return false;
+    }
+    return true;
+  }
+
+  /// 4. The outside sets of the visible facets go to the new facets (or are inside now);
+  ///    then the visible facets are freed.
+  void reassign_outside(int p) {
+    const int nn = static_cast<int>(w_.new_list.size());
+    for (int i = 0; i < num_visible_; ++i) {
       const int f = w_.vis_list[i];
       const int own0 = w_.new_begin[i], own1 = w_.new_begin[i + 1];
       for (int q = w_.out_head[f]; q >= 0;) {
@@ -404,47 +529,6 @@ class QuickHull {
     }
   }
 
-  /// Joins the new facets across their ridges through the apex p. The ridge of new facet
-  /// nf (built from visible f at slot k) opposite slot s is p + sigma, sigma = f minus its
-  /// vertices a = f[s] and b = f[k]. The facets around the (d-3)-face sigma form a cycle; from
-  /// f, walk it away from the horizon ridge through visible facets (each step crosses the ridge
-  /// sigma + {b} into sigma + {b, z}, then continues opposite b) until a link leads to a new
-  /// facet: the cone facet on the other horizon ridge through sigma, which is nf's neighbour.
-  /// Visible facets' horizon links were redirected to their new facets for this.
-  void link_new_facets() {
-    const int d = d_;
-    const int nn = static_cast<int>(w_.new_list.size());
-    const int max_steps = static_cast<int>(w_.vis_list.size()) + 1;
-    for (int i = 0; i < nn; ++i) {
-      const int nf = w_.new_list[i], f = w_.new_parent[i], k = apex_slot(nf);
-      for (int s = 0; s < d; ++s) {
-        if (s == k || nb(nf, s) >= 0) continue;
-        const int n0 = nb(f, s);
-        if (!visible(n0)) {  // f's slot s is on the horizon too: the neighbour is its cone facet
-          nbmut(n0)[k] = nf;
-          nbmut(nf)[s] = n0;
-          continue;
-        }
-        int cur = f, ca = s, b = verts(f)[k];
-        for (int step = 0;; ++step) {
-          const int nx = nb(cur, ca);
-          if (!visible(nx)) {  // a new facet, built from cur at slot ca
-            int& back = nbmut(nx)[find_slot(verts(cur), b)];
-            if (back >= 0 || step > max_steps) topology_failure();
-            back = nf;
-            nbmut(nf)[s] = nx;
-            break;
-          }
-          if (step > max_steps) topology_failure();
-          const int z = verts(nx)[find_slot(neighbors(nx), cur)];
-          ca = find_slot(verts(nx), b);
-          b = z;
-          cur = nx;
-        }
-      }
-    }
-  }
-
   /// The slot of value v among the d entries at x (present by construction). Branch-free for
   /// a fixed dimension: the searches in the walk are short and unpredictable.
   int find_slot(const int* x, int v) const {
@@ -466,16 +550,18 @@ class QuickHull {
   HullWorkspace::Impl& w_;
   const double* p_;
   Eigen::Index stride_;
-  int d_;
+  int drt_;  // the dimension at run time (D when fixed)
   int n_;
   double tol_;
   double rounding_;  // rounding error of one distance evaluation
   double coplanar_;  // a facet with p less than this below it is visible (coplanar)
-  int ts_, gs_;      // record sizes in ints and doubles
+  int tsrt_, gsrt_;  // record sizes in ints and doubles (at run time)
   int* T_ = nullptr;
   double* G_ = nullptr;
   int capacity_ = 0;
   Vec interior_;
+  int num_visible_ = 0;
+  bool exact_codes_ = false;  // ridge keys are vertex bit sets (n <= 64)
 };
 
 }  // namespace grasp_tool::hull_detail

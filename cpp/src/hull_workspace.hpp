@@ -5,6 +5,7 @@
 
 #include "grasp_tool/hull.hpp"
 
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -28,7 +29,10 @@ struct HullWorkspace::Impl {
 
   // One cone step.
   std::vector<int> vis_list, new_list, new_begin, pending;
-  std::vector<int> new_parent;  // the visible facet each new facet was built from
+  std::vector<int> horizon;              // visible facet << 3 | slot of each horizon ridge
+  std::vector<std::uint64_t> code;       // per point: its ridge-key code
+  std::vector<std::uint64_t> ridge_key;  // ridge table: key, and facet << 3 | slot
+  std::vector<int> ridge_val;            // (-1 empty, -2 matched)
 
   // Initial simplex / affine basis (d x d, column-major), extremality test per vertex.
   std::vector<double> basis;
