@@ -168,6 +168,7 @@ class QuickHull {
   int ts_() const { return D == Eigen::Dynamic ? tsrt_ : 2 * D + 4; }
   int gs_() const { return D == Eigen::Dynamic ? gsrt_ : D + 2; }
   static constexpr int kVisible = 1, kAlive = 2;
+  static constexpr std::uint64_t kMatched = ~std::uint64_t(0);  // no ridge has 64 vertices
 
   // Topology record: verts[d], nb[d], mark, flags | apex_slot << 8, apex distance (a double
   // in two ints, accessed by memcpy).
@@ -372,10 +373,7 @@ class QuickHull {
       int* v = vmut(nf);
       int* n = nbmut(nf);
       const int* fv = verts(f);
-      for (int j = 0; j < d; ++j) {
-        v[j] = fv[j];
-        n[j] = -1;
-      }
+      for (int j = 0; j < d; ++j) v[j] = fv[j];  // n[] other than n[k]: set by link_cone
       v[k] = p;
       flags_mut(nf) = kAlive | (k << 8);
       n[k] = g;
@@ -387,14 +385,13 @@ class QuickHull {
       MMap a = normal_mut(nf);
       a = df * normal(g) - dg * normal(f);
       const double b = df * offset(g) - dg * offset(f);
-      double len = a.norm();
-      if (a.dot(interior_) > b) len = -len;
-      a /= len;
-      offset_mut(nf) = b / len;
+      const double inv_len = 1.0 / a.norm();
+      const double inv = a.dot(interior_) > b ? -inv_len : inv_len;
+      a *= inv;
+      offset_mut(nf) = b * inv;
       // Error on the vertices: the parents' on the ridge, plus rounding (p is exact).
-      const double alen = std::abs(len);
-      err(nf) = (std::abs(df) * err(g) + std::abs(dg) * err(f)) / alen +
-                rounding_ * (1.0 + (std::abs(df) + std::abs(dg)) / alen);
+      err(nf) = (std::abs(df) * err(g) + std::abs(dg) * err(f)) * inv_len +
+                rounding_ * (1.0 + (std::abs(df) + std::abs(dg)) * inv_len);
       if (err(nf) > 1e-2 * tol_) refine(nf);
       w_.new_list[h] = nf;
     }
@@ -420,7 +417,10 @@ class QuickHull {
     }
     std::uint64_t* key = w_.ridge_key.data();
     int* val = w_.ridge_val.data();
-    std::fill(val, val + size, -1);  // -1 empty, -2 matched, else facet << 3 | slot
+    if (Exact)
+      std::fill(key, key + size, std::uint64_t(0));
+    else
+      std::fill(val, val + size, -1);  // -1 empty, -2 matched, else facet << 3 | slot
     const std::uint64_t* code = w_.code.data();
     int open = 0;
     bool bad = false;
@@ -435,18 +435,24 @@ class QuickHull {
         std::size_t t = (r * 0x9E3779B97F4A7C15ull) >> (64 - bits);
         int e;
         if (Exact) {
+          // Keys are bit sets of d - 1 vertices, 0 when empty: (k & ~r) == 0 means k == r
+          // or empty, one test. A matched entry becomes kMatched (all bits), so a third facet on
+          // the ridge finds no partner and the count of open ridges shows it.
+          std::uint64_t kk;
           for (;; t = (t + 1) & mask) {
-            e = val[t];
-            if (e == -1 || key[t] == r) break;
+            kk = key[t];
+            if ((kk & ~r) == 0) break;
           }
-          const bool match = e >= 0;
-          bad |= e == -2;  // a third facet on this ridge
-          const int g = match ? (e >> 3) : nf, gs = match ? (e & 7) : s;
-          nbmut(g)[gs] = nf;              // unmatched: a scratch write, overwritten next
-          nbmut(nf)[s] = match ? g : -1;
-          key[t] = r;
-          val[t] = match ? -2 : ((nf << 3) | s);
-          open += match ? -1 : 1;
+          // Selects by masks, not ?: (which the compiler may turn into a branch).
+          const int m = -static_cast<int>(kk != 0);  // all ones when matched
+          e = val[t];
+          const int g = ((e >> 3) & m) | (nf & ~m), gs = ((e & 7) & m) | (s & ~m);
+          nbmut(g)[gs] = nf;      // unmatched: a scratch write, overwritten next
+          nbmut(nf)[s] = g | ~m;  // -1 when unmatched
+          const std::uint64_t m64 = std::uint64_t(std::int64_t(m));
+          key[t] = (kMatched & m64) | (r & ~m64);
+          val[t] = (nf << 3) | s;
+          open += 1 + 2 * m;
         } else {
           for (;; t = (t + 1) & mask) {
             e = val[t];
@@ -534,7 +540,7 @@ class QuickHull {
   int find_slot(const int* x, int v) const {
     if (D != Eigen::Dynamic) {
       int j = 0;
-      for (int t = 0; t < kMax; ++t) j += (x[t] == v) ? t : 0;
+      for (int t = 1; t < kMax; ++t) j |= t & -static_cast<int>(x[t] == v);
       return j;
     }
     int j = 0;
