@@ -52,8 +52,12 @@ void check_input(const Eigen::Ref<const Eigen::MatrixXd>& points, const HullOpti
 /// repeatedly the point furthest from the affine hull of those chosen. Stops when no point is
 /// further than tol: the number of steps is the rank of the affine hull. Fills w.simplex
 /// (rank + 1 ids) and the first `rank` columns of w.basis (orthonormal, d x d column-major).
+/// Every point's residual is kept and updated by one projection per new basis vector
+/// (modified Gram-Schmidt, O(d) per point and step) to pick the furthest point; the chosen
+/// point's residual is recomputed from scratch in two passes for the basis vector itself.
+template <int D>
 int select_simplex(Impl& w, const Input& in, double tol) {
-  const int d = in.d;
+  const int d = hull_detail::dim_of<D>(in.d);
   w.simplex.clear();
   w.basis.resize(std::size_t(d) * d);
   int i0 = w.ids[0], i1 = w.ids[0];
@@ -73,40 +77,58 @@ int select_simplex(Impl& w, const Input& in, double tol) {
   }
   w.simplex.push_back(i0);
   if (!(extent > tol)) return 0;
+  const int m = static_cast<int>(w.ids.size());
+  if (w.resid.size() < std::size_t(m) * d) w.resid.resize(std::size_t(m) * d);
+  double* R = w.resid.data();
+  for (int i = 0; i < m; ++i)
+    for (int j = 0; j < d; ++j) R[std::size_t(i) * d + j] = in.col(w.ids[i])[j] - in.col(i0)[j];
   double r[hull_detail::kMaxHullDim];
-  auto residual = [&](int q, int k) {
-    for (int j = 0; j < d; ++j) r[j] = in.col(q)[j] - in.col(i0)[j];
-    for (int pass = 0; pass < 2; ++pass)  // twice: Gram-Schmidt loses orthogonality once
-      for (int c = 0; c < k; ++c) {
-        const double* b = &w.basis[std::size_t(c) * d];
-        double s = 0.0;
-        for (int j = 0; j < d; ++j) s += r[j] * b[j];
-        for (int j = 0; j < d; ++j) r[j] -= s * b[j];
-      }
-    double n2 = 0.0;
-    for (int j = 0; j < d; ++j) n2 += r[j] * r[j];
-    return std::sqrt(n2);
-  };
   int next = i1;
   for (int k = 0; k < d; ++k) {
     if (k > 0) {
       next = -1;
-      double best = tol;
-      for (int q : w.ids) {
-        const double dist = residual(q, k);
-        if (dist > best) {
-          best = dist;
-          next = q;
+      double best = tol * tol;
+      for (int i = 0; i < m; ++i) {
+        double n2 = 0.0;
+        for (int j = 0; j < d; ++j) n2 += R[std::size_t(i) * d + j] * R[std::size_t(i) * d + j];
+        if (n2 > best) {
+          best = n2;
+          next = w.ids[i];
         }
       }
       if (next < 0) return k;
     }
-    const double len = residual(next, k);
+    for (int j = 0; j < d; ++j) r[j] = in.col(next)[j] - in.col(i0)[j];
+    for (int pass = 0; pass < 2; ++pass)  // twice: Gram-Schmidt loses orthogonality once
+      for (int c = 0; c < k; ++c) {
+        const double* b = &w.basis[std::size_t(c) * d];
+        double t = 0.0;
+        for (int j = 0; j < d; ++j) t += r[j] * b[j];
+        for (int j = 0; j < d; ++j) r[j] -= t * b[j];
+      }
+    double n2 = 0.0;
+    for (int j = 0; j < d; ++j) n2 += r[j] * r[j];
+    const double len = std::sqrt(n2);
     if (!(len > tol)) return k;
-    for (int j = 0; j < d; ++j) w.basis[std::size_t(k) * d + j] = r[j] / len;
+    double* b = &w.basis[std::size_t(k) * d];
+    for (int j = 0; j < d; ++j) b[j] = r[j] / len;
     w.simplex.push_back(next);
+    if (k + 1 < d)
+      for (int i = 0; i < m; ++i) {
+        double* x = R + std::size_t(i) * d;
+        double t = 0.0;
+        for (int j = 0; j < d; ++j) t += x[j] * b[j];
+        for (int j = 0; j < d; ++j) x[j] -= t * b[j];
+      }
   }
   return d;
+}
+
+/// select_simplex with the dimension fixed at compile time where the hull has a fixed path.
+int select_simplex_any(Impl& w, const Input& in, double tol, bool general) {
+  if (in.d == 6 && !general) return select_simplex<6>(w, in, tol);
+  if (in.d == 3 && !general) return select_simplex<3>(w, in, tol);
+  return select_simplex<Eigen::Dynamic>(w, in, tol);
 }
 
 void reset_ids(Impl& w, int n) {
@@ -121,7 +143,7 @@ void reset_ids(Impl& w, int n) {
 /// non-vertices; returns whether every vertex is extreme.
 template <int D>
 bool mark_extreme(Impl& w, const QuickHull<D>& qh, const Input& in, double angle_tol) {
-  const int d = in.d;
+  const int d = hull_detail::dim_of<D>(in.d);
   for (int i = 0; i < in.n; ++i) w.flag[i] = -1;
   int nv = 0;
   for (int f = 0; f < qh.pool_size(); ++f) {
@@ -182,7 +204,7 @@ bool contains_all(const QuickHull<D>& qh, const Input& in, double tol) {
 template <int D>
 void write_result(Impl& w, const QuickHull<D>& qh, const Input& in, const HullOptions& options,
                   HullResult& res) {
-  const int d = in.d;
+  const int d = hull_detail::dim_of<D>(in.d);
   if (w.out_index.size() < std::size_t(qh.pool_size())) w.out_index.resize(qh.pool_size());
   int nf = 0;
   for (int f = 0; f < qh.pool_size(); ++f) w.out_index[f] = qh.alive(f) ? nf++ : -1;
@@ -227,14 +249,14 @@ void hull_full_rank(Impl& w, const Input& in, double tol, double scale, const Hu
     w.ids.clear();
     for (int i = 0; i < in.n; ++i)
       if (w.flag[i] == 1) w.ids.push_back(i);
-    bool ok = static_cast<int>(w.ids.size()) > in.d && select_simplex(w, in, tol) == in.d;
+    bool ok = static_cast<int>(w.ids.size()) > in.d && select_simplex<D>(w, in, tol) == in.d;
     if (ok) {
       qh.build();
       ok = contains_all(qh, in, tol);
     }
     if (!ok) {
       reset_ids(w, in.n);
-      select_simplex(w, in, tol);
+      select_simplex<D>(w, in, tol);
       qh.build();
     }
   }
@@ -306,7 +328,7 @@ void hull_with_tolerance(const Eigen::Ref<const Eigen::MatrixXd>& points, double
   res.volume = 0.0;
   if (static_cast<int>(w.flag.size()) < in.n) w.flag.resize(in.n);
   reset_ids(w, in.n);
-  const int rank = select_simplex(w, in, tol);
+  const int rank = select_simplex_any(w, in, tol, options.force_general_path);
   res.rank = rank;
   res.affine_origin = points.col(0);
   if (rank < in.d) {

@@ -36,6 +36,7 @@ struct HullWorkspace::Impl {
 
   // Initial simplex / affine basis (d x d, column-major), extremality test per vertex.
   std::vector<double> basis;
+  std::vector<double> resid;  // select_simplex: every point's residual off the current flat
   std::vector<int> simplex;
   std::vector<double> vbasis;
   std::vector<int> vrank;
