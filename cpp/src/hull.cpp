@@ -139,41 +139,40 @@ void reset_ids(Impl& w, int n) {
 /// Marks the hull vertices whose incident facet normals span R^d (true vertices of the
 /// polytope). A vertex of the simplicial complex whose normals span less (up to
 /// angle_tol) lies inside a face: a point on a facet or edge that an earlier, smaller hull
-/// made a vertex. Sets w.flag[q] to 1 for extreme vertices, 0 for the others, -1 for
-/// non-vertices; returns whether every vertex is extreme.
+/// made a vertex. Works on the written result (compact arrays). Sets w.flag[q] to 1 for
+/// extreme vertices, 0 for the others, -1 for non-vertices; returns whether every vertex is
+/// extreme.
 template <int D>
-bool mark_extreme(Impl& w, const QuickHull<D>& qh, const Input& in, double angle_tol) {
+bool mark_extreme(Impl& w, const HullResult& res, const Input& in, double angle_tol) {
   const int d = hull_detail::dim_of<D>(in.d);
+  const int nv = static_cast<int>(res.vertices.size()), nf = res.num_facets();
   for (int i = 0; i < in.n; ++i) w.flag[i] = -1;
-  int nv = 0;
-  for (int f = 0; f < qh.pool_size(); ++f) {
-    if (!qh.alive(f)) continue;
-    for (int j = 0; j < d; ++j) {
-      int& s = w.flag[qh.verts(f)[j]];
-      if (s < 0) s = nv++;
-    }
-  }
+  for (int s = 0; s < nv; ++s) w.flag[res.vertices[s]] = s;
   w.vrank.assign(nv, 0);
   if (w.vbasis.size() < std::size_t(nv) * d * d) w.vbasis.resize(std::size_t(nv) * d * d);
   int full = 0;
-  for (int f = 0; f < qh.pool_size() && full < nv; ++f) {
-    if (!qh.alive(f)) continue;
-    const auto a = qh.normal(f);
+  for (int f = 0; f < nf && full < nv; ++f) {
+    const double* a = &res.normals[std::size_t(f) * d];
     for (int j = 0; j < d; ++j) {
-      const int s = w.flag[qh.verts(f)[j]];
+      const int s = w.flag[res.facets[std::size_t(f) * d + j]];
       int& k = w.vrank[s];
       if (k == d) continue;
       double* B = &w.vbasis[std::size_t(s) * d * d];
       double x[hull_detail::kMaxHullDim];
-      for (int i = 0; i < d; ++i) x[i] = a(i);
-      for (int pass = 0; pass < 2; ++pass)
+      for (int i = 0; i < d; ++i) x[i] = a[i];
+      // Gram-Schmidt against the vertex's basis; a second pass only when the first removed
+      // most of the (unit) normal, where one pass loses orthogonality ("twice is enough").
+      double n2 = 1.0;
+      for (int pass = 0; pass < 2 && n2 > angle_tol * angle_tol; ++pass) {
         for (int c = 0; c < k; ++c) {
           double t = 0.0;
           for (int i = 0; i < d; ++i) t += x[i] * B[c * d + i];
           for (int i = 0; i < d; ++i) x[i] -= t * B[c * d + i];
         }
-      double n2 = 0.0;
-      for (int i = 0; i < d; ++i) n2 += x[i] * x[i];
+        n2 = 0.0;
+        for (int i = 0; i < d; ++i) n2 += x[i] * x[i];
+        if (n2 > 0.5) break;
+      }
       const double len = std::sqrt(n2);
       if (len > angle_tol) {
         for (int i = 0; i < d; ++i) B[k * d + i] = x[i] / len;
@@ -242,8 +241,9 @@ void hull_full_rank(Impl& w, const Input& in, double tol, double scale, const Hu
                     HullResult& res) {
   QuickHull<D> qh(w, in.data, in.stride, in.d, in.n, tol, scale);
   qh.build();
+  write_result(w, qh, in, options, res);
   const double angle_tol = 10.0 * options.relative_tolerance;
-  if (!mark_extreme(w, qh, in, angle_tol)) {
+  if (!mark_extreme<D>(w, res, in, angle_tol)) {
     // Points inside faces became vertices of an intermediate hull. Rebuild from the extreme
     // vertices only; keep that hull if it still contains every point within tol.
     w.ids.clear();
@@ -259,8 +259,8 @@ void hull_full_rank(Impl& w, const Input& in, double tol, double scale, const Hu
       select_simplex<D>(w, in, tol);
       qh.build();
     }
+    write_result(w, qh, in, options, res);
   }
-  write_result(w, qh, in, options, res);
 }
 
 void hull_with_tolerance(const Eigen::Ref<const Eigen::MatrixXd>& points, double tol,

@@ -241,8 +241,7 @@ class QuickHull {
       ++w_.pool_size;
     }
     w_.out_head[f] = -1;
-    w_.furthest[f] = -1;
-    w_.furthest_dist[f] = 0.0;
+    w_.furthest[f] = -1;  // furthest_dist is read only when furthest >= 0
     flags_mut(f) = kAlive;
     mark(f) = 0;
     return f;
