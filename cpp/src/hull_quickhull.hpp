@@ -168,7 +168,6 @@ class QuickHull {
   int ts_() const { return D == Eigen::Dynamic ? tsrt_ : 2 * D + 4; }
   int gs_() const { return D == Eigen::Dynamic ? gsrt_ : D + 2; }
   static constexpr int kVisible = 1, kAlive = 2;
-  static constexpr std::uint64_t kMatched = ~std::uint64_t(0);  // no ridge has 64 vertices
 
   // Topology record: verts[d], nb[d], mark, flags | apex_slot << 8, apex distance (a double
   // in two ints, accessed by memcpy).
@@ -379,13 +378,15 @@ class QuickHull {
       nbmut(g)[find_slot(neighbors(g), f)] = nf;
       // The new hyperplane is the member of the pencil through the ridge (spanned by f's and
       // g's) that contains p. dg <= -tol: p is off aff(ridge) by at least tol, so it is well
-      // defined. df < 0 (f visible as coplanar) can flip it: orient by the interior point.
+      // defined. For df >= 0 it is a positive combination of outward normals, so outward
+      // (a.c - b = df (a_g.c - b_g) - dg (a_f.c - b_f) < 0 at the interior point c); df < 0
+      // (f visible as coplanar) can flip it: then orient by the interior point.
       const double df = apex_dist(f), dg = apex_dist(g);
       MMap a = normal_mut(nf);
       a = df * normal(g) - dg * normal(f);
       const double b = df * offset(g) - dg * offset(f);
       const double inv_len = 1.0 / a.norm();
-      const double inv = a.dot(interior_) > b ? -inv_len : inv_len;
+      const double inv = (df < 0.0 && a.dot(interior_) > b) ? -inv_len : inv_len;
       a *= inv;
       offset_mut(nf) = b * inv;
       // Error on the vertices: the parents' on the ridge, plus rounding (p is exact).
@@ -399,17 +400,18 @@ class QuickHull {
   /// 3. Joins the new facets across their ridges through p. A ridge of new facet nf is nf
   ///    minus one vertex s (s != its apex slot); it is keyed by the sum of its vertices'
   ///    codes (w.code: bit i for n <= 64, which makes keys exact; else 64-bit hashes, and the
-  ///    vertex sets are compared on a key match). Every ridge must be met exactly twice, in
-  ///    an open-addressing table; for exact keys the insert-or-match is branch-free (which
-  ///    of the two happens is unpredictable).
+  ///    vertex sets are compared on a key match) in an open-addressing table. The first
+  ///    facet on a ridge inserts it (and sets that neighbour to -1), the second matches it
+  ///    and links both; a matched entry is skipped by later probes, so a ridge met once or
+  ///    three times leaves a -1 that the final check turns into a topology failure.
   template <bool Exact>
   void link_cone() {
     const int d = d_();
     const int nn = static_cast<int>(w_.new_list.size());
-    const int want = 2 * nn * (d - 1);
     int bits = 4;
-    while ((1 << bits) < want) ++bits;
+    while ((1 << bits) < 2 * nn * (d - 1)) ++bits;  // load factor <= 1/4
     const std::size_t size = std::size_t(1) << bits, mask = size - 1;
+    const int shift = 64 - bits;
     if (w_.ridge_key.size() < size) {
       w_.ridge_key.resize(size);
       w_.ridge_val.resize(size);
@@ -417,61 +419,55 @@ class QuickHull {
     std::uint64_t* key = w_.ridge_key.data();
     int* val = w_.ridge_val.data();
     if (Exact)
-      std::fill(key, key + size, std::uint64_t(0));
+      std::fill(key, key + size, std::uint64_t(0));  // 0: empty
     else
       std::fill(val, val + size, -1);  // -1 empty, -2 matched, else facet << 3 | slot
     const std::uint64_t* code = w_.code.data();
-    int open = 0;
-    bool bad = false;
+    const int* news = w_.new_list.data();
     for (int i = 0; i < nn; ++i) {
-      const int nf = w_.new_list[i], k = apex_slot(nf);
+      const int nf = news[i], k = apex_slot(nf);
       const int* v = verts(nf);
       std::uint64_t h = 0;
       for (int j = 0; j < d; ++j) h += code[v[j]];
       for (int u = 0; u + 1 < d; ++u) {
         const int s = u + (u >= k);
         const std::uint64_t r = h - code[v[s]];
-        std::size_t t = (r * 0x9E3779B97F4A7C15ull) >> (64 - bits);
-        int e;
+        std::size_t t = (r * 0x9E3779B97F4A7C15ull) >> shift;
         if (Exact) {
-          // Keys are bit sets of d - 1 vertices, 0 when empty: (k & ~r) == 0 means k == r
-          // or empty, one test. A matched entry becomes kMatched (all bits), so a third facet on
-          // the ridge finds no partner and the count of open ridges shows it.
-          std::uint64_t kk;
-          for (;; t = (t + 1) & mask) {
-            kk = key[t];
-            if ((kk & ~r) == 0) break;
-          }
-          // Selects by masks, not ?: (which the compiler may turn into a branch).
-          const int m = -static_cast<int>(kk != 0);  // all ones when matched
-          e = val[t];
-          const int g = ((e >> 3) & m) | (nf & ~m), gs = ((e & 7) & m) | (s & ~m);
+          // Keys are bit sets of d - 1 vertices: (key & ~r) == 0 means equal or empty (0),
+          // one test; a matched entry becomes all ones, which equals no key. Which of the
+          // two it is is unpredictable: the rest selects by masks, without branches.
+          while ((key[t] & ~r) != 0) t = (t + 1) & mask;
+          const std::uint64_t m64 = std::uint64_t(0) - std::uint64_t(key[t] != 0);
+          const int m = static_cast<int>(m64);  // all ones when matched
+          const int e = val[t];
+          const int g = ((e >> 3) & m) | (nf & ~m), gs = (e & 7 & m) | (s & ~m);
           nbmut(g)[gs] = nf;      // unmatched: a scratch write, overwritten next
           nbmut(nf)[s] = g | ~m;  // -1 when unmatched
-          const std::uint64_t m64 = std::uint64_t(std::int64_t(m));
-          key[t] = (kMatched & m64) | (r & ~m64);
+          key[t] = r | m64;
           val[t] = (nf << 3) | s;
-          open += 1 + 2 * m;
         } else {
+          int e;
           for (;; t = (t + 1) & mask) {
             e = val[t];
-            if (e == -1 || (key[t] == r && (e < 0 || same_ridge(nf, s, e >> 3, e & 7)))) break;
+            if (e == -1 || (e >= 0 && key[t] == r && same_ridge(nf, s, e >> 3, e & 7))) break;
           }
-          if (e == -2) bad = true;
           if (e >= 0) {
             nbmut(e >> 3)[e & 7] = nf;
             nbmut(nf)[s] = e >> 3;
             val[t] = -2;
-            --open;
           } else {
+            nbmut(nf)[s] = -1;
             key[t] = r;
             val[t] = (nf << 3) | s;
-            ++open;
           }
         }
       }
     }
-    if (bad || open != 0) topology_failure();
+    int all = 0;  // the sign bit of any -1 left
+    for (int i = 0; i < nn; ++i)
+      for (int j = 0; j < d; ++j) all |= nb(news[i], j);
+    if (all < 0) topology_failure();
   }
 
   /// Whether facet a minus its slot sa has the vertices of facet b minus its slot sb.
