@@ -424,43 +424,56 @@ class QuickHull {
       std::fill(val, val + size, -1);  // -1 empty, -2 matched, else facet << 3 | slot
     const std::uint64_t* code = w_.code.data();
     const int* news = w_.new_list.data();
-    for (int i = 0; i < nn; ++i) {
+    // The ridges' keys first, then the table (two simple loops need fewer registers than
+    // one: the probe loop then runs without spills).
+    const int nr = nn * (d - 1);
+    if (static_cast<int>(w_.ridge_id.size()) < nr) {
+      w_.ridge_id.resize(2 * nr);
+      w_.ridge_r.resize(2 * nr);
+    }
+    std::uint64_t* rr = w_.ridge_r.data();
+    int* rid = w_.ridge_id.data();
+    for (int i = 0, c = 0; i < nn; ++i) {
       const int nf = news[i], k = apex_slot(nf);
       const int* v = verts(nf);
       std::uint64_t h = 0;
       for (int j = 0; j < d; ++j) h += code[v[j]];
-      for (int u = 0; u + 1 < d; ++u) {
+      for (int u = 0; u + 1 < d; ++u, ++c) {
         const int s = u + (u >= k);
-        const std::uint64_t r = h - code[v[s]];
-        std::size_t t = (r * 0x9E3779B97F4A7C15ull) >> shift;
-        if (Exact) {
-          // Keys are bit sets of d - 1 vertices: (key & ~r) == 0 means equal or empty (0),
-          // one test; a matched entry becomes all ones, which equals no key. Which of the
-          // two it is is unpredictable: the rest selects by masks, without branches.
-          while ((key[t] & ~r) != 0) t = (t + 1) & mask;
-          const std::uint64_t m64 = std::uint64_t(0) - std::uint64_t(key[t] != 0);
-          const int m = static_cast<int>(m64);  // all ones when matched
-          const int e = val[t];
-          const int g = ((e >> 3) & m) | (nf & ~m), gs = (e & 7 & m) | (s & ~m);
-          nbmut(g)[gs] = nf;      // unmatched: a scratch write, overwritten next
-          nbmut(nf)[s] = g | ~m;  // -1 when unmatched
-          key[t] = r | m64;
-          val[t] = (nf << 3) | s;
+        rr[c] = h - code[v[s]];
+        rid[c] = (nf << 3) | s;
+      }
+    }
+    for (int c = 0; c < nr; ++c) {
+      const std::uint64_t r = rr[c];
+      const int me = rid[c], nf = me >> 3, s = me & 7;
+      std::size_t t = (r * 0x9E3779B97F4A7C15ull) >> shift;
+      if (Exact) {
+        // Keys are bit sets of d - 1 vertices: (key & ~r) == 0 means equal or empty (0),
+        // one test; a matched entry becomes all ones, which equals no key. Which of the
+        // two it is is unpredictable: the rest selects by masks, without branches.
+        while ((key[t] & ~r) != 0) t = (t + 1) & mask;
+        const std::uint64_t m64 = std::uint64_t(0) - std::uint64_t(key[t] != 0);
+        const int m = static_cast<int>(m64);  // all ones when matched
+        const int e = (val[t] & m) | (me & ~m);  // the partner, or this ridge itself
+        nbmut(e >> 3)[e & 7] = nf;               // unmatched: a scratch write, overwritten next
+        nbmut(nf)[s] = (e >> 3) | ~m;            // -1 when unmatched
+        key[t] = r | m64;
+        val[t] = me;
+      } else {
+        int e;
+        for (;; t = (t + 1) & mask) {
+          e = val[t];
+          if (e == -1 || (e >= 0 && key[t] == r && same_ridge(nf, s, e >> 3, e & 7))) break;
+        }
+        if (e >= 0) {
+          nbmut(e >> 3)[e & 7] = nf;
+          nbmut(nf)[s] = e >> 3;
+          val[t] = -2;
         } else {
-          int e;
-          for (;; t = (t + 1) & mask) {
-            e = val[t];
-            if (e == -1 || (e >= 0 && key[t] == r && same_ridge(nf, s, e >> 3, e & 7))) break;
-          }
-          if (e >= 0) {
-            nbmut(e >> 3)[e & 7] = nf;
-            nbmut(nf)[s] = e >> 3;
-            val[t] = -2;
-          } else {
-            nbmut(nf)[s] = -1;
-            key[t] = r;
-            val[t] = (nf << 3) | s;
-          }
+          nbmut(nf)[s] = -1;
+          key[t] = r;
+          val[t] = me;
         }
       }
     }

@@ -33,6 +33,8 @@ struct HullWorkspace::Impl {
   std::vector<std::uint64_t> code;       // per point: its ridge-key code
   std::vector<std::uint64_t> ridge_key;  // ridge table: key, and facet << 3 | slot
   std::vector<int> ridge_val;            // (-1 empty, -2 matched)
+  std::vector<std::uint64_t> ridge_r;    // the new facets' ridges: key, facet << 3 | slot
+  std::vector<int> ridge_id;
 
   // Initial simplex / affine basis (d x d, column-major), extremality test per vertex.
   std::vector<double> basis;
