@@ -409,7 +409,7 @@ class QuickHull {
     const int d = d_();
     const int nn = static_cast<int>(w_.new_list.size());
     int bits = 4;
-    while ((1 << bits) < 2 * nn * (d - 1)) ++bits;  // load factor <= 1/4
+    while ((1 << bits) < 4 * nn * (d - 1)) ++bits;  // load factor <= 1/8 (collisions mispredict)
     const std::size_t size = std::size_t(1) << bits, mask = size - 1;
     const int shift = 64 - bits;
     if (w_.ridge_key.size() < size) {
