@@ -307,7 +307,7 @@ class QuickHull {
   ///    hyperplane within tol: then p is at least tol below every horizon facet, so the new
   ///    ridges there are convex by a margin that rounding cannot undo (the visible region
   ///    stays a topological ball for degenerate input), and p is at least tol off the affine
-  ///    hull of every horizon ridge (no flat new facet).
+  ///    hull of every horizon ridge (no flat new facet). It also lists the horizon ridges.
   ///    Branch-free: every neighbour's distance, mark and flag are written whether it was seen
   ///    before or not (the same values again), and it is appended to the list always but
   ///    counted only when new and visible; visibility is unpredictable, a mispredicted branch
@@ -317,15 +317,23 @@ class QuickHull {
     next_epoch();
     const unsigned ep = w_.epoch;
     const auto P = pt(p);
-    if (static_cast<int>(w_.vis_list.size()) < w_.pool_size + 1) w_.vis_list.resize(2 * w_.pool_size + 1);
+    const std::size_t cap = std::size_t(w_.pool_size) + 2;  // bounds the visible count
+    if (w_.vis_list.size() < cap) {
+      w_.vis_list.resize(2 * cap);
+      w_.new_begin.resize(2 * cap);
+      w_.horizon.resize(2 * cap * d);
+    }
     int* vis = w_.vis_list.data();
+    int* hz = w_.horizon.data();
+    int* begin = w_.new_begin.data();
     vis[0] = f0;
-    int nv = 1;
+    int nv = 1, nh = 0;
     mark(f0) = ep;
     flags_mut(f0) |= kVisible;
     set_apex_dist(f0, w_.furthest_dist[f0]);
     for (int i = 0; i < nv; ++i) {
       const int f = vis[i];
+      begin[i] = nh;
       for (int j = 0; j < d; ++j) {
         const int g = nb(f, j);
         const bool seen = mark(g) == ep;
@@ -336,33 +344,24 @@ class QuickHull {
         flags_mut(g) = (flags(g) & ~kVisible) | (v ? kVisible : 0);
         vis[nv] = g;
         nv += (!seen) & v;
+        hz[nh] = (f << 3) | j;  // a horizon ridge when g is not visible
+        nh += !v;
       }
     }
+    begin[nv] = nh;
     num_visible_ = nv;
+    num_horizon_ = nh;
   }
 
   /// 2. The cone over the horizon: each visible facet f with a non-visible neighbour g
   ///    across the ridge opposite slot k gives new facet "f with slot k replaced by p". The
-  ///    horizon pairs are collected first (branch-free), then the facets are built; new
-  ///    facets come from the free list as it was before this step (the visible facets are
-  ///    freed only at the end). w.new_begin[i] is the first new facet of visible facet i.
+  ///    horizon pairs were collected by find_visible (w.horizon; w.new_begin[i] is the first
+  ///    of visible facet i); new facets come from the free list as it was before this step
+  ///    (the visible facets are freed only at the end).
   void build_cone(int p) {
     const int d = d_();
-    const int nv = num_visible_;
-    const int* vis = w_.vis_list.data();
-    if (static_cast<int>(w_.horizon.size()) < nv * d) w_.horizon.resize(2 * nv * d);
-    if (static_cast<int>(w_.new_begin.size()) < nv + 1) w_.new_begin.resize(2 * nv + 1);
-    int* hz = w_.horizon.data();
-    int nh = 0;
-    for (int i = 0; i < nv; ++i) {
-      const int f = vis[i];
-      w_.new_begin[i] = nh;
-      for (int k = 0; k < d; ++k) {
-        hz[nh] = (f << 3) | k;
-        nh += !visible(nb(f, k));
-      }
-    }
-    w_.new_begin[nv] = nh;
+    const int* hz = w_.horizon.data();
+    const int nh = num_horizon_;
     w_.new_list.resize(nh);
     for (int h = 0; h < nh; ++h) {
       const int f = hz[h] >> 3, k = hz[h] & 7;
@@ -574,7 +573,7 @@ class QuickHull {
   double* G_ = nullptr;
   int capacity_ = 0;
   Vec interior_;
-  int num_visible_ = 0;
+  int num_visible_ = 0, num_horizon_ = 0;
   bool exact_codes_ = false;  // ridge keys are vertex bit sets (n <= 64)
 };
 
