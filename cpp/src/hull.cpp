@@ -204,31 +204,43 @@ template <int D>
 void write_result(Impl& w, const QuickHull<D>& qh, const Input& in, const HullOptions& options,
                   HullResult& res) {
   const int d = hull_detail::dim_of<D>(in.d);
-  if (w.out_index.size() < std::size_t(qh.pool_size())) w.out_index.resize(qh.pool_size());
+  const int pool = qh.pool_size();
+  if (w.out_index.size() < std::size_t(pool)) w.out_index.resize(pool);
+  int* out = w.out_index.data();
   int nf = 0;
-  for (int f = 0; f < qh.pool_size(); ++f) w.out_index[f] = qh.alive(f) ? nf++ : -1;
+  for (int f = 0; f < pool; ++f) {
+    const bool live = qh.alive(f);
+    out[f] = live ? nf : -1;
+    nf += live;
+  }
   res.facets.resize(std::size_t(nf) * d);
   res.normals.resize(std::size_t(nf) * d);
   res.offsets.resize(nf);
   res.neighbors.resize(options.compute_neighbors ? std::size_t(nf) * d : 0);
-  for (int i = 0; i < in.n; ++i) w.flag[i] = 0;
+  int* flag = w.flag.data();
+  for (int i = 0; i < in.n; ++i) flag[i] = 0;
+  int* facets = res.facets.data();
+  double* normals = res.normals.data();
+  int* neighbors = res.neighbors.data();
   double vol = 0.0;
-  for (int f = 0; f < qh.pool_size(); ++f) {
-    const int o = w.out_index[f];
+  for (int f = 0; f < pool; ++f) {
+    const int o = out[f];
     if (o < 0) continue;
+    const int* v = qh.verts(f);
+    const auto a = qh.normal(f);
     for (int j = 0; j < d; ++j) {
-      const int v = qh.verts(f)[j];
-      res.facets[std::size_t(o) * d + j] = v;
-      w.flag[v] = 1;
-      res.normals[std::size_t(o) * d + j] = qh.normal(f)(j);
-      if (options.compute_neighbors) res.neighbors[std::size_t(o) * d + j] = w.out_index[qh.neighbors(f)[j]];
+      facets[std::size_t(o) * d + j] = v[j];
+      flag[v[j]] = 1;
+      normals[std::size_t(o) * d + j] = a(j);
     }
+    if (options.compute_neighbors)
+      for (int j = 0; j < d; ++j) neighbors[std::size_t(o) * d + j] = out[qh.neighbors(f)[j]];
     res.offsets[o] = qh.offset(f);
     if (options.compute_volume) vol += qh.cone_volume(f);
   }
   res.vertices.clear();
   for (int i = 0; i < in.n; ++i)
-    if (w.flag[i]) res.vertices.push_back(i);
+    if (flag[i]) res.vertices.push_back(i);
   if (options.compute_volume) {
     double fact = 1.0;
     for (int k = 2; k <= d; ++k) fact *= k;
