@@ -43,7 +43,8 @@ class QuickHull {
   QuickHull(HullWorkspace::Impl& w, const double* points, Eigen::Index stride, int d, int n,
             double tol, double scale)
       : w_(w), p_(points), stride_(stride), drt_(dim_of<D>(d)), n_(n), tol_(tol),
-        rounding_(8.0 * d * std::numeric_limits<double>::epsilon() * scale), coplanar_(tol),
+        rounding_(8.0 * d * std::numeric_limits<double>::epsilon() * scale),
+        coplanar_(std::max(std::min(tol, kCoplanarRelative * scale), 64.0 * rounding_)),
         tsrt_(2 * drt_ + 4), gsrt_(drt_ + 2) {
     bind_pool();
   }
@@ -56,6 +57,8 @@ class QuickHull {
     w_.pool_size = 0;
     w_.free_ids.clear();
     w_.pending.clear();
+    w_.dropped.clear();
+    dipped_ = false;
     if (static_cast<int>(w_.next.size()) < n_) w_.next.resize(n_);
     if (static_cast<int>(w_.flag.size()) < n_) w_.flag.resize(n_);
     reserve_pool(4 * (d + 1));
@@ -108,16 +111,51 @@ class QuickHull {
           best = f;
         }
       }
-      if (best >= 0) add_outside(best, q, bd);
+      if (best >= 0)
+        add_outside(best, q, bd);
+      else
+        w_.dropped.push_back(q);
     }
     for (int f = 0; f <= d; ++f)
       if (w_.furthest[f] >= 0) w_.pending.push_back(f);
 
-    while (!w_.pending.empty()) {
-      const int f = w_.pending.back();
-      w_.pending.pop_back();
-      if (!alive(f) || w_.furthest[f] < 0) continue;
-      add_point(f);
+    for (int round = 0;; ++round) {
+      while (!w_.pending.empty()) {
+        const int f = w_.pending.back();
+        w_.pending.pop_back();
+        if (!alive(f) || w_.furthest[f] < 0) continue;
+        add_point(f);
+      }
+      // A cone over a facet visible as coplanar (p up to tol below it) dips below that
+      // facet's plane, so a point dropped earlier as inside within tol can end up above a
+      // new facet by more than tol. Then the dropped points are tested again and those
+      // above some facet go back into an outside set. (No dip: nothing to do; for grasp
+      // wrench sets every point is a vertex and the list is empty.)
+      if (!dipped_ || w_.dropped.empty()) break;
+      if (round > n_) throw std::runtime_error("convex_hull: points kept leaving the hull (numerical failure)");
+      dipped_ = false;
+      std::size_t kept = 0;
+      for (std::size_t i = 0; i < w_.dropped.size(); ++i) {
+        const int q = w_.dropped[i];
+        int best = -1;
+        double bd = tol_;
+        for (int f = 0; f < w_.pool_size; ++f) {
+          if (!alive(f)) continue;
+          const double dist = distance(f, q);
+          if (dist > bd) {
+            bd = dist;
+            best = f;
+          }
+        }
+        if (best < 0) {
+          w_.dropped[kept++] = q;
+        } else {
+          if (w_.furthest[best] < 0) w_.pending.push_back(best);
+          add_outside(best, q, bd);
+        }
+      }
+      if (kept == w_.dropped.size()) break;
+      w_.dropped.resize(kept);
     }
   }
 
@@ -168,6 +206,7 @@ class QuickHull {
   int ts_() const { return D == Eigen::Dynamic ? tsrt_ : 2 * D + 4; }
   int gs_() const { return D == Eigen::Dynamic ? gsrt_ : D + 2; }
   static constexpr int kVisible = 1, kAlive = 2;
+  static constexpr double kCoplanarRelative = 1e-10;  // HullOptions' default tolerance
 
   // Topology record: verts[d], nb[d], mark, flags | apex_slot << 8, apex distance (a double
   // in two ints, accessed by memcpy).
@@ -385,6 +424,7 @@ class QuickHull {
       a = df * normal(g) - dg * normal(f);
       const double b = df * offset(g) - dg * offset(f);
       const double inv_len = 1.0 / a.norm();
+      dipped_ |= df < 0.0;
       const double inv = (df < 0.0 && a.dot(interior_) > b) ? -inv_len : inv_len;
       a *= inv;
       offset_mut(nf) = b * inv;
@@ -510,6 +550,7 @@ class QuickHull {
           for (int t = own0; t < own1 && !placed; ++t) placed = try_place(w_.new_list[t], q);
           for (int t = 0; t < nn && !placed; ++t)
             if (t < own0 || t >= own1) placed = try_place(w_.new_list[t], q);
+          if (!placed) w_.dropped.push_back(q);
         }
         q = nq;
       }
@@ -567,13 +608,20 @@ class QuickHull {
   int n_;
   double tol_;
   double rounding_;  // rounding error of one distance evaluation
-  double coplanar_;  // a facet with p less than this below it is visible (coplanar)
+  // A facet with p less than coplanar_ below it is visible (coplanar): tol, but at most
+  // kCoplanarRelative * scale and at least 64 roundings (so tolerance 0 works too). Visible-as-coplanar facets keep the visible region a ball
+  // for degenerate input (exactly coplanar points differ by rounding only), but the cone over
+  // such a facet dips below its plane by up to coplanar_ and a vertex of it can end up above
+  // the new facet by that times a lever arm (seen: 2000x): with a large user tolerance
+  // (1e-4) that broke "every point within tol"; capped, the dip stays far below tol.
+  double coplanar_;
   int tsrt_, gsrt_;  // record sizes in ints and doubles (at run time)
   int* T_ = nullptr;
   double* G_ = nullptr;
   int capacity_ = 0;
   Vec interior_;
   int num_visible_ = 0, num_horizon_ = 0;
+  bool dipped_ = false;  // a cone was built over a facet visible as coplanar
   bool exact_codes_ = false;  // ridge keys are vertex bit sets (n <= 64)
 };
 

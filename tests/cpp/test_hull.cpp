@@ -206,6 +206,32 @@ TEST(Hull, RandomSetsInvariants) {
     }
 }
 
+// A large user tolerance used to let a vertex end up far above a facet (0.2 with tolerance
+// 1.1e-4 on a 5-contact wrench set): the cone over a facet visible as coplanar dips below its
+// plane by up to the coplanarity margin, times a lever arm. Tolerance 0 used to throw (the
+// visible region was not a ball). Every point must be within the tolerance used.
+TEST(Hull, LargeAndZeroTolerances) {
+  std::mt19937 rng(11);
+  for (const double rel : {1e-3, 1e-4, 1e-6, 1e-8, 0.0})
+    for (int t = 0; t < 12; ++t) {
+      const MatrixXd P = t % 3 == 2 ? hull_test::on_sphere(3, 400, rng)
+                                    : hull_test::grasp_wrenches(3 + t % 4, 8, 0.5, rng);
+      HullOptions opt;
+      opt.relative_tolerance = rel;
+      HullResult h;
+      ASSERT_NO_THROW(h = convex_hull(P, opt)) << "relative tolerance " << rel << ", set " << t;
+      if (rel > 0.0) {
+        SCOPED_TRACE("relative tolerance " + std::to_string(rel) + ", set " + std::to_string(t));
+        hull_test::expect_valid_hull(P, h);
+      } else {  // containment up to rounding
+        double worst = 0.0;
+        for (int f = 0; f < h.num_facets(); ++f)
+          worst = std::max(worst, (h.normal(f).transpose() * P).maxCoeff() - h.offsets[f]);
+        EXPECT_LE(worst, 1e-13) << "set " << t;
+      }
+    }
+}
+
 TEST(Hull, LowerDimensionalFlat) {
   std::mt19937 rng(2);
   for (int d = 2; d <= 7; ++d)
