@@ -35,7 +35,9 @@ py::dict hull(const py::array_t<double, py::array::c_style | py::array::forcecas
   HullResult r;
   {
     py::gil_scoped_release release;
-    HullWorkspace ws;  // per call: no state shared between Python threads
+    // One workspace per OS thread, reused across calls (no allocation after warm-up); Python
+    // threads are OS threads, so none is shared while the GIL is released.
+    thread_local HullWorkspace ws;
     convex_hull(P, options, ws, r);
   }
   const py::ssize_t F = r.num_facets();
