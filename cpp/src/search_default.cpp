@@ -24,11 +24,21 @@
 #include <Eigen/Eigenvalues>
 
 #include <exception>
+#include <numeric>
 
 namespace grasp_tool::detail {
 namespace {
 
 constexpr int kSeedTasks = 32;
+constexpr int kSweepTasks = 16;    // anchor-sweep tasks per round (phase 3)
+constexpr int kSweepRounds = 8;    // sweep rounds (the incumbent is shared between rounds)
+constexpr double kSweepShare = 0.6;          // share of the evaluation budget for the sweep
+constexpr std::int64_t kEvaluationsPerAnchor = 32;  // anchors swept = budget / this
+constexpr std::int64_t kMinAnchors = 256;
+constexpr std::size_t kPairCap = 20000;       // candidate pairs kept by one pair move
+constexpr std::size_t kAnchorPairCap = 4000;  // the same for a sweep anchor
+constexpr std::int64_t kMoveEvals = 100;     // evaluations a move spends without improving
+constexpr std::int64_t kAnchorEvals = 24;    // the same for a sweep anchor
 constexpr int kSeedKeep = 16;       // rows kept per seeding task
 constexpr int kLearned = 64;       // learned direction slots per local-search task
 constexpr int kHarvest = 4;        // facets taken from an evaluation that built a hull
@@ -58,6 +68,11 @@ struct Shared {
   std::vector<Wrench> base_dirs;
   std::vector<double> base_support;  // K x base_dirs, column-major
 };
+
+/// The anchor sweep needs the pair move with one fixed contact: 3 contacts, power, L1.
+inline bool sweep_applies(const Shared& sh) {
+  return sh.n == 3 && sh.type == GraspType::Power && !sh.linf;
+}
 
 /// Support of every sample along u: out[k] = max_j u . w_kj.
 void sample_support(const Shared& sh, const Wrench& u, Eigen::RowVectorXd& buf, double* out) {
@@ -143,6 +158,7 @@ struct LocalWorkspace {
   std::vector<std::vector<int>> cover;
   std::vector<std::uint64_t> unc_all;
   std::vector<int> branch;
+  std::vector<std::uint64_t> acc;
   std::vector<Wrench> line_moments;
   // Directions specific to one best response: +-the weakest singular directions of the
   // fixed contacts' wrenches (for n = 3 their null space: the moment about the line through
@@ -208,6 +224,44 @@ class LocalSearch {
         master_(master), out_(out) {}
 
   void run(std::vector<int> start, const GraspQuality* start_quality) {
+    begin(std::move(start), start_quality);
+    while (!exhausted()) {
+      climb();
+      if (exhausted()) break;
+      keep_optimum();
+      if (!perturb()) break;
+    }
+    keep_optimum();
+  }
+
+  /// 3 contacts, power, L1: for each anchor sample c (in order), looks for a grasp that
+  /// contains c and beats the best grasp known (the pair best response of the two other
+  /// contacts with c fixed, whose branch and bound is cheap against a good incumbent);
+  /// on success climbs from it. Against a fixed incumbent this is exhaustive over the
+  /// anchors: no grasp containing a swept anchor beats the result (up to move patience).
+  void sweep(std::vector<int> start, const GraspQuality& start_quality, const int* anchors, int count) {
+    begin(std::move(start), &start_quality);
+    for (int a = 0; a < count && !exhausted(); ++a) {
+      const int c = anchors[a];
+      if (std::find(best_.begin(), best_.end(), c) != best_.end()) continue;
+      cur_ = {c, -1, -1};
+      cur_key_ = best_key_;
+      cur_q_ = best_q_;
+      anchor_mode_ = true;
+      const bool found = pair_best_response(1, 2);
+      anchor_mode_ = false;
+      if (!found) continue;
+      ++version_;
+      climb();
+      keep_optimum();
+    }
+    cur_ = best_;
+    cur_q_ = best_q_;
+    cur_key_ = best_key_;
+    keep_optimum();
+  }
+
+  void begin(std::vector<int> start, const GraspQuality* start_quality) {
     cur_ = std::move(start);
     failed_single_.assign(static_cast<std::size_t>(sh_.n), -1);
     failed_pair_.assign(static_cast<std::size_t>(sh_.n * sh_.n), -1);
@@ -221,6 +275,10 @@ class LocalSearch {
     best_ = cur_;
     best_q_ = cur_q_;
     best_key_ = cur_key_;
+  }
+
+  /// Moves to a local optimum of the one-contact, pair and ridge moves (or until the budget).
+  void climb() {
     while (!exhausted()) {
       // A move is retried only when the grasp changed since it last failed.
       bool improved = false;
@@ -249,19 +307,14 @@ class LocalSearch {
           }
         if (improved) continue;
       }
-      {
-        for (int a = 0; a < sh_.n && !exhausted() && !improved; ++a)
-          for (int b = a + 1; b < sh_.n && !exhausted() && !improved; ++b)
-            if (pair_move(a, b)) {
-              ++version_;
-              improved = true;
-            }
-        if (improved) continue;
-      }
-      keep_optimum();
-      if (!perturb()) break;
+      for (int a = 0; a < sh_.n && !exhausted() && !improved; ++a)
+        for (int b = a + 1; b < sh_.n && !exhausted() && !improved; ++b)
+          if (pair_move(a, b)) {
+            ++version_;
+            improved = true;
+          }
+      if (!improved) return;
     }
-    keep_optimum();
   }
 
  private:
@@ -473,7 +526,6 @@ class LocalSearch {
     const int S = static_cast<int>(lw_.dirs.size());
     const int E = static_cast<int>(ext.size());
     const int D = S + E;
-    const int words = (D + 63) / 64;
     lw_.ext_support.resize(static_cast<std::size_t>(K) * static_cast<std::size_t>(std::max(E, 1)));
     lw_.ext_fixed.resize(static_cast<std::size_t>(std::max(E, 1)));
     for (int x = 0; x < E; ++x) {
@@ -499,82 +551,96 @@ class LocalSearch {
         if (l != i && l != j) ok = p_.pair_ok(k, cur_[static_cast<std::size_t>(l)]);
       if (ok) cand.push_back(k);
     }
-    auto& bits = lw_.bits;
-    bits.assign(static_cast<std::size_t>(K) * words, 0);
-    auto& cover = lw_.cover;
-    cover.resize(static_cast<std::size_t>(D));
-    std::vector<std::uint64_t> unc_f(static_cast<std::size_t>(words), 0), unc(static_cast<std::size_t>(words));
+    // Per direction the fixed contacts do not cover (support <= t): the mask of the
+    // candidates that do (one bit per sample). A pair qualifies only if every such
+    // direction is covered by one of its two samples, so for a first sample k the possible
+    // partners are the AND of the masks of the directions k leaves uncovered, taken from
+    // the most constrained direction on (usually empty after a few words of work).
+    const int kw = (K + 63) / 64;
+    auto& req = lw_.branch;  // required directions, most constrained first
+    req.clear();
+    auto& masks = lw_.bits;
+    masks.assign(static_cast<std::size_t>(D) * kw, 0);
+    auto& counts = lw_.order;
+    counts.assign(static_cast<std::size_t>(D), 0);
     for (int d = 0; d < D; ++d) {
-      cover[static_cast<std::size_t>(d)].clear();
       if (fixed_h(d) > t) continue;  // the fixed contacts cover it
-      unc_f[static_cast<std::size_t>(d / 64)] |= 1ULL << (d % 64);
+      std::uint64_t* md = masks.data() + static_cast<std::size_t>(d) * kw;
+      int c = 0;
       for (int k : cand)
         if (h(d, k) > t) {
-          bits[static_cast<std::size_t>(k) * words + d / 64] |= 1ULL << (d % 64);
-          cover[static_cast<std::size_t>(d)].push_back(k);
+          md[k >> 6] |= 1ULL << (k & 63);
+          ++c;
         }
+      counts[static_cast<std::size_t>(d)] = c;
+      req.push_back(d);
     }
+    std::sort(req.begin(), req.end(), [&](int x, int y) {
+      const int cx = counts[static_cast<std::size_t>(x)], cy = counts[static_cast<std::size_t>(y)];
+      return cx != cy ? cx < cy : x < y;
+    });
+    auto& cmask = lw_.unc_all;  // the candidates
+    cmask.assign(static_cast<std::size_t>(kw), 0);
+    for (int k : cand) cmask[static_cast<std::size_t>(k >> 6)] |= 1ULL << (k & 63);
     const int cur_i = cur_[static_cast<std::size_t>(i)], cur_j = cur_[static_cast<std::size_t>(j)];
     auto& heap = lw_.heap;
     heap.clear();
     const std::int64_t seen = lw_.next_id - 1;
-    // Per candidate: the directions it leaves uncovered and the most constrained of them.
-    auto& unc_all = lw_.unc_all;
-    unc_all.resize(static_cast<std::size_t>(K) * words);
-    auto& branch = lw_.branch;
-    branch.assign(static_cast<std::size_t>(K), -1);
     auto& lm = lw_.line_moments;
     if (fixed3 >= 0) lm.resize(static_cast<std::size_t>(K));
-    for (int k : cand) {
-      const std::uint64_t* ak = bits.data() + static_cast<std::size_t>(k) * words;
-      std::uint64_t* uk = unc_all.data() + static_cast<std::size_t>(k) * words;
-      std::size_t best_size = std::numeric_limits<std::size_t>::max();
-      for (int w = 0; w < words; ++w) {
-        uk[w] = unc_f[static_cast<std::size_t>(w)] & ~ak[w];
-        for (std::uint64_t x = uk[w]; x; x &= x - 1) {
-          const int d = w * 64 + __builtin_ctzll(x);
-          if (cover[static_cast<std::size_t>(d)].size() < best_size) {
-            best_size = cover[static_cast<std::size_t>(d)].size();
-            branch[static_cast<std::size_t>(k)] = d;
+    auto& acc = lw_.acc;
+    acc.resize(static_cast<std::size_t>(kw));
+    // With a weak incumbent almost every pair passes the bounds: the enumeration is capped,
+    // visiting the first contact in a scattered order so that a capped move still samples
+    // the whole surface.
+    const int nc = static_cast<int>(cand.size());
+    int stride = 7919 % std::max(nc, 1);
+    while (nc > 1 && std::gcd(stride, nc) != 1) ++stride;
+    const int offset = nc > 0 ? rng_.below(nc) : 0;
+    if (fixed3 >= 0)
+      for (int k : cand) lm[static_cast<std::size_t>(k)] = line_moment(fixed3, k);
+    const std::size_t cap = anchor_mode_ ? kAnchorPairCap : kPairCap;
+    for (int v = 0; v < nc && heap.size() < cap; ++v) {
+      const int k = cand[static_cast<std::size_t>((offset + static_cast<std::int64_t>(v) * stride) % nc)];
+      // Partners k2 > k only: each unordered pair once.
+      const int w0 = (k + 1) >> 6;
+      if (w0 >= kw) continue;
+      for (int w = w0; w < kw; ++w) acc[static_cast<std::size_t>(w)] = cmask[static_cast<std::size_t>(w)];
+      if (((k + 1) & 63) != 0) acc[static_cast<std::size_t>(w0)] &= ~0ULL << ((k + 1) & 63);
+      bool any = true;
+      for (int d : req) {
+        const std::uint64_t* md = masks.data() + static_cast<std::size_t>(d) * kw;
+        if ((md[k >> 6] >> (k & 63)) & 1ULL) continue;  // k covers d
+        std::uint64_t o = 0;
+        for (int w = w0; w < kw; ++w) o |= (acc[static_cast<std::size_t>(w)] &= md[w]);
+        if (!o) {
+          any = false;
+          break;
+        }
+      }
+      if (!any) continue;
+      for (int w = w0; w < kw; ++w)
+        for (std::uint64_t x = acc[static_cast<std::size_t>(w)]; x; x &= x - 1) {
+          const int k2 = w * 64 + __builtin_ctzll(x);
+          if (!p_.pair_ok(k, k2)) continue;
+          if ((k == cur_i && k2 == cur_j) || (k == cur_j && k2 == cur_i)) continue;
+          double b = std::numeric_limits<double>::infinity();
+          if (fixed3 >= 0) {
+            double pl, mi;
+            support_pm(k2, lm[static_cast<std::size_t>(k)], pl, mi);
+            b = std::min(pl, mi);
+            if (b <= t) continue;
+            support_pm(k, lm[static_cast<std::size_t>(k2)], pl, mi);
+            b = std::min(b, std::min(pl, mi));
+            if (b <= t) continue;
+            support_pm(fixed3, line_moment(k, k2), pl, mi);
+            b = std::min(b, std::min(pl, mi));
+            if (b <= t) continue;
           }
+          for (int d = 0; d < D && b > t; ++d) b = std::min(b, std::max(fixed_h(d), std::max(h(d, k), h(d, k2))));
+          if (b <= t) continue;
+          heap.push_back(LocalWorkspace::Candidate{b, 0.0, k, k2, seen});
         }
-      }
-      if (fixed3 >= 0) lm[static_cast<std::size_t>(k)] = line_moment(fixed3, k);
-    }
-    auto in_list_of = [&](int x, int owner) {  // is x in the list branched on from owner?
-      const int d = branch[static_cast<std::size_t>(owner)];
-      return d < 0 || ((bits[static_cast<std::size_t>(x) * words + d / 64] >> (d % 64)) & 1ULL);
-    };
-    for (int k : cand) {
-      const std::uint64_t* uk = unc_all.data() + static_cast<std::size_t>(k) * words;
-      const int bd = branch[static_cast<std::size_t>(k)];
-      const std::vector<int>& list = bd >= 0 ? cover[static_cast<std::size_t>(bd)] : cand;
-      for (int k2 : list) {
-        if (k2 == k) continue;
-        // Each unordered pair once: from the smaller sample when the larger is in its list.
-        if (k2 < k && in_list_of(k, k2)) continue;
-        const std::uint64_t* a2 = bits.data() + static_cast<std::size_t>(k2) * words;
-        bool covered = true;
-        for (int w = 0; w < words && covered; ++w) covered = (uk[w] & ~a2[w]) == 0;
-        if (!covered || !p_.pair_ok(k, k2)) continue;
-        if ((k == cur_i && k2 == cur_j) || (k == cur_j && k2 == cur_i)) continue;
-        double b = std::numeric_limits<double>::infinity();
-        if (fixed3 >= 0) {
-          double pl, mi;
-          support_pm(k2, lm[static_cast<std::size_t>(k)], pl, mi);
-          b = std::min(pl, mi);
-          if (b <= t) continue;
-          support_pm(k, lm[static_cast<std::size_t>(k2)], pl, mi);
-          b = std::min(b, std::min(pl, mi));
-          if (b <= t) continue;
-          support_pm(fixed3, line_moment(k, k2), pl, mi);
-          b = std::min(b, std::min(pl, mi));
-          if (b <= t) continue;
-        }
-        for (int d = 0; d < D && b > t; ++d) b = std::min(b, std::max(fixed_h(d), std::max(h(d, k), h(d, k2))));
-        if (b <= t) continue;
-        heap.push_back(LocalWorkspace::Candidate{b, 0.0, k, k2, seen});
-      }
     }
     // Unordered pairs may appear twice (once from each end): keep one, moving contact i to
     // the smaller sample.
@@ -652,7 +718,8 @@ class LocalSearch {
       LocalWorkspace::Candidate c = heap.back();
       heap.pop_back();
       if (!better(Key{c.bound, c.bound_b}, best_key) ||
-          (patience > 0 && best_c.k >= 0 && out_.evaluations - first_eval >= patience)) {
+          (patience > 0 && best_c.k >= 0 && out_.evaluations - first_eval >= patience) ||
+          out_.evaluations - first_eval >= (anchor_mode_ ? kAnchorEvals : kMoveEvals)) {
         out_.pruned += static_cast<std::int64_t>(heap.size()) + 1;  // the largest bound cannot improve
         heap.clear();
         break;
@@ -776,6 +843,7 @@ class LocalSearch {
   std::vector<int> cur_, best_;
   std::vector<std::int64_t> failed_single_, failed_pair_;
   std::int64_t version_ = 0;
+  bool anchor_mode_ = false;  // pair_best_response() for a sweep anchor: capped harder
   GraspQuality cur_q_, best_q_;
   Key cur_key_, best_key_;
 };
@@ -822,11 +890,20 @@ void seed_task(const Shared& sh, RunControl& control, std::uint64_t seed, int ta
   }
 }
 
-/// Runs body(task, thread) for tasks [0, count) on `threads` threads (dynamic schedule).
+/// Runs body(task, thread) for the tasks of `out` on `threads` threads (dynamic schedule);
+/// an exception is kept in its task's result and stops the other tasks.
 template <class Body>
-void parallel_tasks(int count, int threads, Body&& body) {
+void parallel_tasks(std::vector<TaskResult>& out, int threads, RunControl& control, Body&& body) {
+  const int count = static_cast<int>(out.size());
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
-  for (int t = 0; t < count; ++t) body(t, omp_get_thread_num());
+  for (int t = 0; t < count; ++t) {
+    try {
+      body(t, omp_get_thread_num());
+    } catch (...) {
+      out[static_cast<std::size_t>(t)].error = std::current_exception();
+      control.stop = true;
+    }
+  }
 }
 
 }  // namespace
@@ -843,7 +920,8 @@ SearchResult run_default(const SearchProblem& problem, const SearchOptions& opti
   sh.exact_precision = sh.type == GraspType::Precision && !sh.linf;
 
   const bool timed_only = options.max_evaluations == 0 && options.max_seconds > 0;
-  const std::int64_t budget = options.max_evaluations > 0 ? options.max_evaluations : 4000;
+  const std::int64_t budget = options.max_evaluations > 0 ? options.max_evaluations
+                                                         : (sweep_applies(sh) ? 16000 : 4000);
   control.budget = budget;
   control.progress_in_time = timed_only;
   const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
@@ -879,6 +957,12 @@ SearchResult run_default(const SearchProblem& problem, const SearchOptions& opti
 
   SearchResult result;
   result.stats.threads = threads;
+  // Adds a task's counters to the result and its grasps to the GGL (in task order).
+  auto absorb = [&](TaskResult& t) {
+    result.stats.force_closure += t.force_closure;
+    result.stats.pruned += t.pruned;
+    for (auto& r : t.optima) result.ggl.push_back(std::move(r));
+  };
   auto rethrow = [&](std::vector<TaskResult>& tasks) {
     for (auto& t : tasks)
       if (t.error) std::rethrow_exception(t.error);
@@ -890,15 +974,10 @@ SearchResult run_default(const SearchProblem& problem, const SearchOptions& opti
   std::vector<TaskResult> seeds(kSeedTasks);
   {
     std::vector<GraspWorkspace> ws(static_cast<std::size_t>(threads));
-    parallel_tasks(kSeedTasks, threads, [&](int t, int thread) {
+    parallel_tasks(seeds, threads, control, [&](int t, int thread) {
       const std::int64_t b = seed_budget / kSeedTasks + (t < seed_budget % kSeedTasks ? 1 : 0);
-      try {
-        seed_task(sh, control, options.seed, t, b, thread == 0, ws[static_cast<std::size_t>(thread)],
-                  seeds[static_cast<std::size_t>(t)]);
-      } catch (...) {
-        seeds[static_cast<std::size_t>(t)].error = std::current_exception();
-        control.stop = true;
-      }
+      seed_task(sh, control, options.seed, t, b, thread == 0, ws[static_cast<std::size_t>(thread)],
+                seeds[static_cast<std::size_t>(t)]);
     });
   }
   rethrow(seeds);
@@ -906,9 +985,7 @@ SearchResult run_default(const SearchProblem& problem, const SearchOptions& opti
   std::int64_t used = 0;
   for (auto& t : seeds) {
     used += t.evaluations;
-    result.stats.force_closure += t.force_closure;
-    result.stats.pruned += t.pruned;
-    for (auto& r : t.optima) ggl.push_back(std::move(r));
+    absorb(t);
   }
   result.stats.seed_evaluations = used;
   normalise_ggl(ggl, sh.type, std::max<std::size_t>(ggl_size, static_cast<std::size_t>(options.starts)));
@@ -930,45 +1007,93 @@ SearchResult run_default(const SearchProblem& problem, const SearchOptions& opti
     fill_base_support();
   }
 
-  // Phase 2: local searches, in rounds of `starts` tasks (one round for an evaluation
-  // budget; rounds repeat until the deadline for a time budget alone).
+  // Phase 3 (3 contacts, power, L1): the anchor sweep from the best grasp found, in rounds:
+  // every round's tasks start from the best grasp of the rounds before (reduced in task
+  // order), so the threshold rises and later anchors are cheap to rule out. It gets
+  // kSweepShare of the budget and budget / kEvaluationsPerAnchor anchors (a seeded
+  // permutation of the allowed samples); a time budget alone sweeps every sample.
   const int M = options.starts;
-  const std::int64_t local_budget = std::max<std::int64_t>(budget - used, M);
+  const bool sweep_on = sweep_applies(sh);
+  const std::int64_t sweep_budget =
+      !sweep_on ? 0
+                : (timed_only ? std::numeric_limits<std::int64_t>::max() / 4
+                              : static_cast<std::int64_t>(kSweepShare * static_cast<double>(budget)));
   std::vector<LocalWorkspace> lws(static_cast<std::size_t>(threads));
   int tasks_done = 0;
-  for (int round = 0; !control.stop; ++round) {
-    std::vector<TaskResult> local(static_cast<std::size_t>(M));
-    parallel_tasks(M, threads, [&](int s, int thread) {
-      const int task = round * M + s;
-      TaskResult& out = local[static_cast<std::size_t>(s)];
-      try {
-        Rng rng(options.seed, kLocal, static_cast<std::uint64_t>(task));
+  auto run_sweep = [&]() {
+    const int T = kSweepTasks;
+    std::vector<int> order(problem.allowed_samples());
+    {
+      Rng rng(options.seed, kSweep, std::uint64_t{1} << 40);
+      for (std::size_t a = order.size(); a > 1; --a)
+        std::swap(order[a - 1], order[static_cast<std::size_t>(rng.below(static_cast<int>(a)))]);
+      if (!timed_only)
+        order.resize(std::min<std::size_t>(
+            order.size(), static_cast<std::size_t>(std::max<std::int64_t>(kMinAnchors, budget / kEvaluationsPerAnchor))));
+    }
+    std::int64_t sweep_used = 0;
+    const int rounds = kSweepRounds;
+    const std::size_t per_round = (order.size() + rounds - 1) / rounds;
+    for (int round = 0; round < rounds && !control.stop && !ggl.empty(); ++round) {
+      const std::size_t lo = std::min(order.size(), per_round * static_cast<std::size_t>(round));
+      const std::size_t hi = std::min(order.size(), per_round * static_cast<std::size_t>(round + 1));
+      if (lo >= hi) break;
+      const GraspRecord inc = ggl.front();
+      const std::int64_t share = std::max<std::int64_t>(1, (sweep_budget - sweep_used) / ((rounds - round) * T));
+      std::vector<TaskResult> sw(static_cast<std::size_t>(T));
+      parallel_tasks(sw, threads, control, [&](int s, int thread) {
+        std::vector<int> anchors;
+        for (std::size_t a = lo + static_cast<std::size_t>(s); a < hi; a += static_cast<std::size_t>(T))
+          anchors.push_back(order[a]);
+        if (anchors.empty()) return;
+        Rng rng(options.seed, kSweep, static_cast<std::uint64_t>(round * T + s));
         LocalWorkspace& lw = lws[static_cast<std::size_t>(thread)];
         lw.reset(sh);
-        const std::int64_t b = local_budget / M + (s < local_budget % M ? 1 : 0);
-        LocalSearch ls(sh, lw, control, rng, b, thread == 0, out);
-        if (round == 0 && static_cast<std::size_t>(s) < ggl.size()) {
-          ls.run(ggl[static_cast<std::size_t>(s)].indices, &ggl[static_cast<std::size_t>(s)].quality);
-        } else {
-          std::vector<int> g(static_cast<std::size_t>(sh.n));
-          if (random_grasp(problem, rng, g.data())) ls.run(g, nullptr);
-        }
-      } catch (...) {
-        out.error = std::current_exception();
-        control.stop = true;
+        LocalSearch ls(sh, lw, control, rng, share, thread == 0, sw[static_cast<std::size_t>(s)]);
+        ls.sweep(inc.indices, inc.quality, anchors.data(), static_cast<int>(anchors.size()));
+      });
+      rethrow(sw);
+      tasks_done += T;
+      for (auto& t : sw) {
+        sweep_used += t.evaluations;
+        absorb(t);
+      }
+      normalise_ggl(ggl, sh.type, std::max<std::size_t>(ggl_size, static_cast<std::size_t>(M)));
+      result.history.push_back(best_value());
+      control.report();
+    }
+  };
+
+  // Phase 2: local searches, in rounds of `starts` tasks (one round for an evaluation
+  // budget; rounds repeat until the deadline for a time budget alone, after the sweep).
+  const std::int64_t local_budget =
+      std::max<std::int64_t>(budget - used - (timed_only ? 0 : sweep_budget), M);
+  for (int round = 0; !control.stop; ++round) {
+    std::vector<TaskResult> local(static_cast<std::size_t>(M));
+    parallel_tasks(local, threads, control, [&](int s, int thread) {
+      const int task = round * M + s;
+      Rng rng(options.seed, kLocal, static_cast<std::uint64_t>(task));
+      LocalWorkspace& lw = lws[static_cast<std::size_t>(thread)];
+      lw.reset(sh);
+      const std::int64_t b = local_budget / M + (s < local_budget % M ? 1 : 0);
+      LocalSearch ls(sh, lw, control, rng, b, thread == 0, local[static_cast<std::size_t>(s)]);
+      if (round == 0 && static_cast<std::size_t>(s) < ggl.size()) {
+        ls.run(ggl[static_cast<std::size_t>(s)].indices, &ggl[static_cast<std::size_t>(s)].quality);
+      } else {
+        std::vector<int> g(static_cast<std::size_t>(sh.n));
+        if (random_grasp(problem, rng, g.data())) ls.run(g, nullptr);
       }
     });
     rethrow(local);
     tasks_done += M;
     for (auto& t : local) {
-      result.stats.force_closure += t.force_closure;
-      result.stats.pruned += t.pruned;
-      for (auto& r : t.optima) ggl.push_back(std::move(r));
+      absorb(t);
       normalise_ggl(ggl, sh.type, std::max<std::size_t>(ggl_size, static_cast<std::size_t>(M)));
       result.history.push_back(best_value());
     }
     ++result.stats.generations;
     control.report();
+    if (round == 0 && sweep_on) run_sweep();
     if (!timed_only) break;
   }
   result.stats.tasks = kSeedTasks + tasks_done;

@@ -5,6 +5,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
@@ -327,7 +328,9 @@ def test_evaluate_a_grasp_file_with_measured_forces(json_run, tmp_path):
     assert result.exit_code == 0, result.output
     doc = json.loads(result.stdout)
     obj = grasp_tool.load_object("screwdriver")
-    q = grasp_tool.grasp_quality([c["position"] for c in contacts], [c["normal"] for c in contacts], mu=0.5,
+    normals = np.array([c["normal"] for c in contacts], dtype=float)
+    normals /= np.linalg.norm(normals, axis=1)[:, None]  # evaluate normalises file normals
+    q = grasp_tool.grasp_quality([c["position"] for c in contacts], normals, mu=0.5,
                                  forces=[2.0] * len(contacts), torque_scale=obj.radius, center=obj.center_of_mass)
     assert doc["measures"]["epsilon"] == float(q.epsilon)
     # Twice the planning force: the wrench space scales by 2, and so does epsilon (DESIGN.md).

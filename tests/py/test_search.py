@@ -168,6 +168,17 @@ def test_default_beats_paper_on_a_ycb_scan(hammer):
     assert np.std(ours) < np.std(paper)
 
 
+def test_default_is_robust_where_seeds_used_to_get_stuck(hammer):
+    # YCB hammer, power, mu 0.3: before the anchor sweep, seeds 6, 7 and 12 ended in other
+    # basins (epsilon 9%, 69% and 29% below the others; docs/search.md). Every seed must now
+    # come within 1% of a run with 2x the budget and another seed.
+    long = gt.optimize(hammer, mu=0.3, seed=100, budget=32000, threads=2)
+    for seed in (6, 7, 12):
+        res = gt.optimize(hammer, mu=0.3, seed=seed, threads=2)
+        check_grasp(hammer, res, mu=0.3)
+        assert res.best.quality >= 0.99 * long.best.quality, seed
+
+
 def test_progress_from_the_calling_thread_and_cancel(hammer_small):
     import threading
 
