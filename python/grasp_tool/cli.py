@@ -320,6 +320,10 @@ def objects(fmt):
 @click.option("--threads", type=click.IntRange(min=1), default=None, help="Threads (default: all cores).")
 @click.option("--max-aperture", type=click.FloatRange(min=0.0, min_open=True), default=None,
               help="Largest distance between two contacts, in metres (gripper opening).")
+@click.option("--min-spacing", type=click.FloatRange(min=0.0), default=None,
+              help="Smallest distance between two contacts, in metres (finger width).")
+@click.option("--gws", type=click.Choice(["L1", "Linf"]), default="L1", show_default=True,
+              help="Grasp wrench space: L1 (sum of contact forces bounded) or Linf (each bounded).")
 @click.option("--out", type=click.Path(file_okay=False), default=None,
               help="Output folder (default: a new folder grasp-results/NAME-TIMESTAMP).")
 @click.option("--visuals/--no-visuals", default=True, show_default=True,
@@ -328,7 +332,7 @@ def objects(fmt):
 @click.option("--force", is_flag=True, help="Replace files already in the output folder.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar or log lines on stderr.")
 def optimize(mesh, object_name, samples, scale, units, contacts, mu, grasp, strategy, seed, budget,
-             threads, max_aperture, out, visuals, fmt, force, quiet):
+             threads, max_aperture, min_spacing, gws, out, visuals, fmt, force, quiet):
     """Search the optimal force-closure grasp of an object, per grasp type and friction."""
     from . import results as R
 
@@ -346,23 +350,24 @@ def optimize(mesh, object_name, samples, scale, units, contacts, mu, grasp, stra
         log(f"warning: {warning}")
     rho = float(obj.radius)
     obj_entry["torque_scale"] = rho
-    constraints = None if max_aperture is None else {"max_aperture": max_aperture}
+    constraints = {key: value for key, value in
+                   (("max_aperture", max_aperture), ("min_spacing", min_spacing)) if value is not None}
 
     entries, found_all = [], True
     for g in grasps:
         for m in mu:
             log(f"searching the {g} grasp, mu {_mu_label(m)}")
             res = _search(obj, log, contacts=contacts, mu=m, grasp=g, strategy=strategy, seed=seed,
-                          budget=budget, threads=threads, constraints=constraints)
+                          budget=budget, threads=threads, constraints=constraints or None, gws=gws)
             entry = _entry(obj, res, g, m, rho)
             found_all &= entry["found"]
             entries.append(entry)
 
     parameters = {
         "contacts": contacts, "mu": list(mu), "grasp": grasps, "strategy": strategy, "seed": seed,
-        "budget": budget, "threads": threads, "gws": "L1", "samples": samples,
+        "budget": budget, "threads": threads, "gws": gws, "samples": samples,
         "cone_edges": 8, "f_max": 1.0, "torque_scale": rho,  # the library's defaults
-        "constraints": {"max_aperture": max_aperture},
+        "constraints": {"max_aperture": max_aperture, "min_spacing": min_spacing},
     }
     files = {"result": "result.json", "report": None, "viewer": None}
     doc = R.document(object_=obj_entry, parameters=parameters, results=entries, files=files,

@@ -247,6 +247,34 @@ def test_optimize_json_matches_the_api(json_run):
 
 
 @needs_search
+def test_optimize_gws_and_min_spacing_reach_the_search(tmp_path):
+    out = tmp_path / "o"
+    result = invoke(["optimize", "--object", "screwdriver", "--gws", "Linf", "--min-spacing", "0.02",
+                     "--out", str(out), "--no-visuals", "--format", "json", *FAST])
+    assert result.exit_code == 0, result.output
+    doc = json.loads(result.stdout)
+    from grasp_tool import results as R
+
+    R.validate(doc)
+    assert doc["parameters"]["gws"] == "Linf"
+    assert doc["parameters"]["constraints"] == {"max_aperture": None, "min_spacing": 0.02}
+    obj = grasp_tool.load_object("screwdriver", samples=200, seed=3)
+    res = grasp_tool.optimize(obj, contacts=3, mu=0.5, grasp="power", seed=3, gws="Linf",
+                              constraints={"min_spacing": 0.02}, budget={"evaluations": 3000})
+    (e,) = doc["results"]
+    assert e["quality"]["value"] == float(res.best.quality)
+    p = res.best.points
+    assert min(float(((p[i] - p[j]) ** 2).sum()) ** 0.5 for i in range(3) for j in range(i)) >= 0.02
+    q = grasp_tool.grasp_quality(p, res.best.normals, mu=0.5, torque_scale=obj.radius,
+                                 center=obj.center_of_mass, gws="Linf")
+    assert q.epsilon == pytest.approx(e["quality"]["value"], rel=1e-9)
+    # Not the L1 optimum's value: the option changed the measure.
+    l1 = grasp_tool.optimize(obj, contacts=3, mu=0.5, grasp="power", seed=3,
+                             constraints={"min_spacing": 0.02}, budget={"evaluations": 3000})
+    assert l1.best.quality != res.best.quality
+
+
+@needs_search
 def test_optimize_text_table(tmp_path):
     result = invoke(["optimize", "--object", "screwdriver", "--out", str(tmp_path / "o"), "--no-visuals", *FAST])
     assert result.exit_code == 0, result.output
