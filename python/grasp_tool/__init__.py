@@ -5,7 +5,7 @@ pure-Python parts (command line, results, visuals).
 """
 from ._core import __version__
 from .hull import convex_hull
-from .quality import grasp_quality, evaluate_grasps, grasp_matrix, ellipsoids
+from .quality import grasp_quality, evaluate_grasps, grasp_matrix, ellipsoids, gravity_wrench
 from .objects import load_object, builtin_objects, MeshError
 from .search import optimize
 
@@ -16,6 +16,7 @@ __all__ = [
     "evaluate_grasps",
     "grasp_matrix",
     "ellipsoids",
+    "gravity_wrench",
     "load_object",
     "builtin_objects",
     "MeshError",

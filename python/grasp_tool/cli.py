@@ -139,6 +139,27 @@ class Budget(click.ParamType):
                   param, ctx)
 
 
+class Wrench(click.ParamType):
+    """Six comma-separated numbers: force (N) then torque (N m)."""
+
+    name = "wrench"
+
+    def convert(self, value, param, ctx):
+        import numpy as np
+
+        if isinstance(value, (list, tuple)):
+            parts = list(value)
+        else:
+            parts = [p for p in str(value).replace(" ", "").split(",") if p]
+        try:
+            w = np.array([float(p) for p in parts], dtype=float)
+        except (TypeError, ValueError):
+            self.fail(f"expected six numbers FX,FY,FZ,TX,TY,TZ, got {value!r}", param, ctx)
+        if w.shape != (6,) or not np.all(np.isfinite(w)):
+            self.fail(f"expected six finite numbers FX,FY,FZ,TX,TY,TZ, got {value!r}", param, ctx)
+        return w
+
+
 def _load_config(ctx, param, path):
     """--config FILE.toml: its keys become the defaults, so command-line options override them."""
     if path is None:
@@ -512,13 +533,22 @@ GRASP_FORMAT = "grasp-tool-grasp"
               help="Optimal quality to compare with (default: the grasp file's target).")
 @click.option("--cone-edges", type=click.IntRange(min=3), default=8, show_default=True,
               help="Edges of the linearised friction cones.")
+@click.option("--gws", type=click.Choice(["L1", "Linf"]), default="L1", show_default=True,
+              help="Grasp wrench space: L1 (sum of contact forces bounded) or Linf (each bounded).")
+@click.option("--load", type=Wrench(), default=None, metavar="FX,FY,FZ,TX,TY,TZ",
+              help="External wrench on the object to resist (N, N m about the centre of mass, "
+                   "object frame): condition 2.")
+@click.option("--mass", type=click.FloatRange(min=0.0), default=None,
+              help="Object mass in kg: its weight (-z, 9.81 m/s^2, at the centre of mass) is "
+                   "added to the external load.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the surface sample.")
 @_format_option
-def evaluate(mesh, object_name, samples, scale, units, grasp_file, mu, grasp, target, cone_edges, seed, fmt):
+def evaluate(mesh, object_name, samples, scale, units, grasp_file, mu, grasp, target, cone_edges, gws,
+             load, mass, seed, fmt):
     """Score a given grasp (contacts, optional measured forces) with every measure."""
     import numpy as np
 
-    from . import grasp_quality
+    from . import grasp_quality, gravity_wrench
     from . import results as R
 
     spec = _read_grasp_file(grasp_file, grasp, mu)
@@ -531,8 +561,16 @@ def evaluate(mesh, object_name, samples, scale, units, grasp_file, mu, grasp, ta
     if normals is None:
         normals = _surface_normals(obj, points)
     center, rho = np.asarray(obj.center_of_mass, float), float(obj.radius)
+    external = None  # the load in the library's convention [f; tau / rho]
+    if load is not None or mass is not None:
+        external = np.zeros(6)
+        if load is not None:
+            external += np.concatenate([load[:3], load[3:] / rho])
+        if mass is not None:
+            external += np.asarray(_library(gravity_wrench, mass, point=center, center=center,
+                                            torque_scale=rho), float)
     q = _library(grasp_quality, points, normals, mu=mu, cone_edges=cone_edges, forces=spec["forces"],
-                      torque_scale=rho, center=center)
+                 torque_scale=rho, center=center, gws=gws, external_wrench=external)
     fc = bool(q.force_closure)
     value = _value(grasp, q, target) if fc else None
     measures = {
@@ -543,10 +581,14 @@ def evaluate(mesh, object_name, samples, scale, units, grasp_file, mu, grasp, ta
         "rank": int(q.rank),
         "slipping": [bool(x) for x in np.asarray(getattr(q, "slipping", []) if getattr(q, "slipping", None) is not None else []).ravel()],
         "weakest_direction": R.vector(q.weakest_direction) if getattr(q, "weakest_direction", None) is not None else None,
+        "external_ok": None if external is None else bool(q.external_ok),
+        "external_margin": None if external is None else R.number(q.external_margin),
     }
     doc = {
         "object": obj_entry, "grasp_file": str(grasp_file), "grasp": grasp, "mu": float(mu),
-        "cone_edges": cone_edges, "torque_scale": rho,
+        "cone_edges": cone_edges, "gws": gws, "torque_scale": rho,
+        "external_load": None if external is None else {
+            "force": R.vector(external[:3]), "torque": R.vector(external[3:] * rho)},
         "contacts": R.contacts(points, normals, spec["forces"]),
         "normals_from_mesh": spec["normals"] is None,
         "measures": measures, "jacobian": _jacobian(points, center, rho),
@@ -559,6 +601,9 @@ def evaluate(mesh, object_name, samples, scale, units, grasp_file, mu, grasp, ta
         click.echo(_evaluate_table(doc))
     if not fc:
         click.echo("grasp-tool: the grasp is not force closure", err=True)
+        raise click.exceptions.Exit(EXIT_NO_GRASP)
+    if external is not None and not measures["external_ok"]:
+        click.echo("grasp-tool: the grasp cannot resist the external load (condition 2)", err=True)
         raise click.exceptions.Exit(EXIT_NO_GRASP)
 
 
@@ -687,6 +732,12 @@ def _evaluate_table(doc) -> str:
              f"precision radius     {f(m['precision'])}",
              f"GWS volume           {f(m['volume'])}",
              f"GWS rank             {m['rank']}"]
+    if doc["external_load"] is not None:
+        ld = doc["external_load"]
+        lines.append(f"external load        force ({', '.join(f(x, '.4g') for x in ld['force'])}) N, "
+                     f"torque ({', '.join(f(x, '.4g') for x in ld['torque'])}) N m: "
+                     + ("resisted" if m["external_ok"] else "NOT resisted")
+                     + ("" if m["external_margin"] is None else f", margin {f(m['external_margin'])}"))
     if m["slipping"]:
         lines.append(f"slipping contacts    {', '.join(str(i + 1) for i, s in enumerate(m['slipping']) if s) or 'none'}")
     if m["weakest_direction"]:

@@ -490,6 +490,48 @@ def test_evaluate_matches_grasp_quality(tmp_path):
 
 
 @needs_quality
+def test_evaluate_external_load_and_gws(tmp_path):
+    import numpy as np
+
+    grasp = tmp_path / "grasp.json"
+    grasp.write_text(json.dumps({"format": "grasp-tool-grasp", "version": 1, "mu": 0.4,
+                                 "contacts": HANDLE_GRASP}))
+    obj = grasp_tool.load_object("screwdriver")
+    points = [c["position"] for c in HANDLE_GRASP]
+    normals = [list(np.asarray(c["normal"]) / np.linalg.norm(c["normal"])) for c in HANDLE_GRASP]
+    rho, com = float(obj.radius), obj.center_of_mass
+    base = ["evaluate", "--object", "screwdriver", "--grasp-file", str(grasp), "--format", "json"]
+    # A small load (weight of 10 g plus a push along x) is resisted; the margin is the API's.
+    result = invoke([*base, "--mass", "0.01", "--load", "0.02,0,0,0,0,0.001"])
+    assert result.exit_code == 0, result.output
+    doc = json.loads(result.stdout)
+    w = np.array([0.02, 0, 0, 0, 0, 0.001 / rho]) + grasp_tool.gravity_wrench(
+        0.01, point=com, center=com, torque_scale=rho)
+    q = grasp_tool.grasp_quality(points, normals, mu=0.4, torque_scale=rho, center=com, external_wrench=w)
+    assert q.force_closure and q.external_ok
+    assert doc["measures"]["external_ok"] is True
+    assert doc["measures"]["external_margin"] == float(q.external_margin)
+    assert doc["external_load"]["force"] == pytest.approx([0.02, 0.0, -0.0981], rel=1e-12)
+    assert doc["external_load"]["torque"] == pytest.approx([0.0, 0.0, 0.001], rel=1e-12)
+    # 100 N down is beyond 1 N per contact: exit 3, one line, the JSON still written.
+    result = invoke([*base, "--load", "0,0,-100,0,0,0"])
+    assert result.exit_code == 3
+    assert "external load" in one_line_error(result.stderr)
+    assert json.loads(result.stdout)["measures"]["external_ok"] is False
+    # Not six numbers: a usage error.
+    result = invoke([*base, "--load", "1,2,3"])
+    assert result.exit_code == 2 and "FX,FY,FZ,TX,TY,TZ" in one_line_error(result.stderr)
+    # No load: nothing about it in the output.
+    plain = json.loads(invoke(base).stdout)
+    assert plain["external_load"] is None and plain["measures"]["external_ok"] is None
+    # --gws Linf scores in the L-infinity wrench space.
+    linf = json.loads(invoke([*base, "--gws", "Linf"]).stdout)
+    qi = grasp_tool.grasp_quality(points, normals, mu=0.4, torque_scale=rho, center=com, gws="Linf")
+    assert linf["gws"] == "Linf" and linf["measures"]["epsilon"] == float(qi.epsilon)
+    assert linf["measures"]["epsilon"] != plain["measures"]["epsilon"]
+
+
+@needs_quality
 def test_evaluate_not_force_closure_exits_3(tmp_path):
     grasp = tmp_path / "grasp.json"
     grasp.write_text(json.dumps({"mu": 0.0, "contacts": HANDLE_GRASP}))  # no friction: never FC
