@@ -259,7 +259,9 @@ MeshReport validate_mesh(Mesh& mesh, const std::string& name) {
       uf.unite(x.face, y.face);
     } else {
       ++rep.nonmanifold_edges;
-      for (std::size_t k = i + 1; k < j; ++k) uf.unite(he[i].face, he[k].face);
+      // Over pointers: indexing he[k] here makes GCC 14 warn of an impossible 2^60-th
+      // iteration (-Waggressive-loop-optimizations).
+      for (const HalfEdge* e = he.data() + i + 1; e != he.data() + j; ++e) uf.unite(he[i].face, e->face);
     }
     i = j;
   }
