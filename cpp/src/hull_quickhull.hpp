@@ -45,6 +45,8 @@ class QuickHull {
       : w_(w), p_(points), stride_(stride), drt_(dim_of<D>(d)), n_(n), tol_(tol),
         rounding_(8.0 * d * std::numeric_limits<double>::epsilon() * scale),
         coplanar_(std::max(std::min(tol, kCoplanarRelative * scale), 64.0 * rounding_)),
+        fold_limit_(std::max(0.5 * tol, 64.0 * rounding_)),
+        diameter_(2.0 * std::sqrt(double(d)) * scale),
         tsrt_(2 * drt_ + 4), gsrt_(drt_ + 2) {
     bind_pool();
   }
@@ -205,7 +207,7 @@ class QuickHull {
   int d_() const { return D == Eigen::Dynamic ? drt_ : D; }
   int ts_() const { return D == Eigen::Dynamic ? tsrt_ : 2 * D + 4; }
   int gs_() const { return D == Eigen::Dynamic ? gsrt_ : D + 2; }
-  static constexpr int kVisible = 1, kAlive = 2;
+  static constexpr int kVisible = 1, kAlive = 2, kExcluded = 4;
   static constexpr double kCoplanarRelative = 1e-10;  // HullOptions' default tolerance
 
   // Topology record: verts[d], nb[d], mark, flags | apex_slot << 8, apex distance (a double
@@ -334,11 +336,46 @@ class QuickHull {
     const int p = w_.furthest[f0];
     find_visible(f0, p);
     build_cone(p);
+    // A cone facet folded over (see build_cone): its visible facet is kept, as a horizon
+    // facet, and the step is done again.
+    for (int round = 0; folded_ && round < num_visible_; ++round) {
+      undo_cone();
+      find_visible(f0, p);
+      build_cone(p);
+    }
     if (exact_codes_)
       link_cone<true>();
     else
       link_cone<false>();
     reassign_outside(p);
+    for (int f : w_.excluded) flags_mut(f) &= ~kExcluded;
+    w_.excluded.clear();
+  }
+
+  /// A facet f visible from p by less than coplanar_ (p barely above it, or below it within
+  /// coplanar_) is checked before its cone is built: for each of its horizon ridges the new
+  /// facet "f with slot k replaced by p" rotates f's plane about the ridge towards p, and when
+  /// p is below f's plane it rotates inwards, so f's vertex v_k ends up above the new facet by
+  /// |dist| times a lever arm that is huge when p is close to the ridge's affine hull (seen:
+  /// 1e7, a near-duplicate of a ridge vertex, 5e-4 above a facet with tol 1e-10). Such an f,
+  /// or one whose pencil with the horizon neighbour is rounding noise (p on both planes), is
+  /// excluded from the visible set: p is on or below its plane, so keeping it is right.
+  /// Returns whether any facet was excluded (then the visible set is searched again).
+  /// Undoes build_cone (the new facets go back to the free list, the horizon facets' links
+  /// back to the visible facets) and clears the visible marks for a new search.
+  void undo_cone() {
+    const int d = d_();
+    const int* hz = w_.horizon.data();
+    for (int h = static_cast<int>(w_.new_list.size()) - 1; h >= 0; --h) {
+      const int nf = w_.new_list[h], f = hz[h] >> 3, k = hz[h] & 7;
+      const int g = nb(nf, k);
+      nbmut(g)[find_slot(neighbors(g), nf)] = f;
+      flags_mut(nf) = 0;
+      w_.free_ids.push_back(nf);
+    }
+    w_.new_list.clear();
+    for (int i = 0; i < num_visible_; ++i) flags_mut(w_.vis_list[i]) &= ~kVisible;
+    (void)d;
   }
 
   /// 1. The facets visible from p: breadth-first from f0 over facet neighbours, into
@@ -377,7 +414,7 @@ class QuickHull {
         const int g = nb(f, j);
         const bool seen = mark(g) == ep;
         const double dist = normal(g).dot(P) - offset(g);
-        const bool v = dist > -coplanar_;
+        const bool v = (dist > -coplanar_) & ((flags(g) & kExcluded) == 0);
         mark(g) = ep;
         set_apex_dist(g, dist);
         flags_mut(g) = (flags(g) & ~kVisible) | (v ? kVisible : 0);
@@ -402,6 +439,7 @@ class QuickHull {
     const int* hz = w_.horizon.data();
     const int nh = num_horizon_;
     w_.new_list.resize(nh);
+    folded_ = false;
     for (int h = 0; h < nh; ++h) {
       const int f = hz[h] >> 3, k = hz[h] & 7;
       const int g = nb(f, k);
@@ -433,6 +471,26 @@ class QuickHull {
                 rounding_ * (1.0 + (std::abs(df) + std::abs(dg)) * inv_len);
       if (err(nf) > 1e-2 * tol_) refine(nf);
       w_.new_list[h] = nf;
+      // A fold: for df < 0 the plane rotates inwards about the ridge, and f's vertex v_k ends
+      // up above the new facet by -df times a lever arm that is huge when p is close to the
+      // ridge's affine hull (seen: 1e7 for a near-duplicate of a ridge vertex, 5e-4 above a
+      // facet with tol 1e-10). Or the pencil is noise (p on both planes: only when g was kept
+      // out of the visible set). Then f is kept out of the visible set too (p is on or below
+      // its plane, so keeping it is right) and the step is done again.
+      // v_k is e = (df (a_g.v_k - b_g) - dg (a_f.v_k - b_f)) / |a| above the new facet, with
+      // |a| >= |dg| - |df|, |a_g.v_k - b_g| <= diameter and |a_f.v_k - b_f| <= err(f): so a
+      // fold needs |dg| (limit - err(f)) < -df (diameter + limit). That bound is tested first,
+      // without branches (df < 0 for a third of the visible facets of a wrench set: exact
+      // coplanarity, -1e-17), and e itself only when it passes (rare).
+      const bool maybe = ((df < 0.0) & (std::abs(dg) * (fold_limit_ - err(f)) < -df * (diameter_ + fold_limit_))) |
+                         (std::abs(df) + std::abs(dg) < 64.0 * rounding_);
+      if (maybe && f != w_.vis_list[0] && (flags(f) & kExcluded) == 0 &&
+          (df >= 0.0 || normal(nf).dot(pt(verts(f)[k])) - offset(nf) > fold_limit_ ||
+           std::abs(df) + std::abs(dg) < 64.0 * rounding_)) {
+        flags_mut(f) |= kExcluded;
+        w_.excluded.push_back(f);
+        folded_ = true;
+      }
     }
   }
 
@@ -615,6 +673,8 @@ class QuickHull {
   // the new facet by that times a lever arm (seen: 2000x): with a large user tolerance
   // (1e-4) that broke "every point within tol"; capped, the dip stays far below tol.
   double coplanar_;
+  double fold_limit_;  // how far a visible facet's vertex may end up above its cone facet
+  double diameter_;    // bounds any distance between input points: 2 sqrt(d) scale
   int tsrt_, gsrt_;  // record sizes in ints and doubles (at run time)
   int* T_ = nullptr;
   double* G_ = nullptr;
@@ -622,6 +682,7 @@ class QuickHull {
   Vec interior_;
   int num_visible_ = 0, num_horizon_ = 0;
   bool dipped_ = false;  // a cone was built over a facet visible as coplanar
+  bool folded_ = false;  // build_cone: a cone facet folded over (then undo_cone, again)
   bool exact_codes_ = false;  // ridge keys are vertex bit sets (n <= 64)
 };
 

@@ -30,6 +30,7 @@ struct HullWorkspace::Impl {
 
   // One cone step.
   std::vector<int> vis_list, new_list, new_begin, pending;
+  std::vector<int> excluded;             // facets kept out of this step's visible set
   std::vector<int> horizon;              // visible facet << 3 | slot of each horizon ridge
   std::vector<std::uint64_t> code;       // per point: its ridge-key code
   std::vector<std::uint64_t> ridge_key;  // ridge table: key, and facet << 3 | slot

@@ -232,6 +232,24 @@ TEST(Hull, LargeAndZeroTolerances) {
     }
 }
 
+// Near-duplicates (pairs 1e-7 apart) and grids jittered by 1e-7: a facet visible from p with
+// p just below its plane, p close to the ridge's affine hull (p's near-twin is a ridge
+// vertex), used to fold the cone: a vertex ended up 5e-4 above a facet with tol 1e-10.
+TEST(Hull, NearDuplicatesDoNotFoldTheCone) {
+  std::mt19937 rng(3);
+  for (int d = 3; d <= 6; ++d)
+    for (int t = 0; t < 8; ++t) {
+      MatrixXd P = t % 2 ? hull_test::cube_grid(d, 3)
+                         : hull_test::with_duplicates(hull_test::in_ball(d, 40, rng), 2, rng);
+      std::uniform_real_distribution<double> u(-1e-7, 1e-7);
+      for (Eigen::Index i = 0; i < P.size(); ++i) P.data()[i] += u(rng);
+      HullResult h;
+      ASSERT_NO_THROW(h = convex_hull(P)) << "d " << d << ", set " << t;
+      SCOPED_TRACE("d " + std::to_string(d) + ", set " + std::to_string(t));
+      hull_test::expect_valid_hull(P, h);
+    }
+}
+
 TEST(Hull, LowerDimensionalFlat) {
   std::mt19937 rng(2);
   for (int d = 2; d <= 7; ++d)
