@@ -164,11 +164,15 @@ bool mark_extreme(Impl& w, const HullResult& res, const Input& in, double angle_
       // most of the (unit) normal, where one pass loses orthogonality ("twice is enough").
       double n2 = 1.0;
       for (int pass = 0; pass < 2 && n2 > angle_tol * angle_tol; ++pass) {
+        // Classical Gram-Schmidt (the k dot products are independent, unlike modified GS's
+        // chain); with the second pass as accurate as modified GS twice.
+        double t[hull_detail::kMaxHullDim];
         for (int c = 0; c < k; ++c) {
-          double t = 0.0;
-          for (int i = 0; i < d; ++i) t += x[i] * B[c * d + i];
-          for (int i = 0; i < d; ++i) x[i] -= t * B[c * d + i];
+          t[c] = 0.0;
+          for (int i = 0; i < d; ++i) t[c] += x[i] * B[c * d + i];
         }
+        for (int c = 0; c < k; ++c)
+          for (int i = 0; i < d; ++i) x[i] -= t[c] * B[c * d + i];
         n2 = 0.0;
         for (int i = 0; i < d; ++i) n2 += x[i] * x[i];
         if (n2 > 0.5) break;

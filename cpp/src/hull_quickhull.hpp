@@ -482,8 +482,8 @@ class QuickHull {
       // fold needs |dg| (limit - err(f)) < -df (diameter + limit). That bound is tested first,
       // without branches (df < 0 for a third of the visible facets of a wrench set: exact
       // coplanarity, -1e-17), and e itself only when it passes (rare).
-      const bool maybe = ((df < 0.0) & (std::abs(dg) * (fold_limit_ - err(f)) < -df * (diameter_ + fold_limit_))) |
-                         (std::abs(df) + std::abs(dg) < 64.0 * rounding_);
+      bool maybe = (df < 0.0) & (std::abs(dg) * (fold_limit_ - err(f)) < -df * (diameter_ + fold_limit_));
+      if (!w_.excluded.empty()) maybe |= std::abs(df) + std::abs(dg) < 64.0 * rounding_;
       if (maybe && f != w_.vis_list[0] && (flags(f) & kExcluded) == 0 &&
           (df >= 0.0 || normal(nf).dot(pt(verts(f)[k])) - offset(nf) > fold_limit_ ||
            std::abs(df) + std::abs(dg) < 64.0 * rounding_)) {
