@@ -469,7 +469,7 @@ class QuickHull {
       // Error on the vertices: the parents' on the ridge, plus rounding (p is exact).
       err(nf) = (std::abs(df) * err(g) + std::abs(dg) * err(f)) * inv_len +
                 rounding_ * (1.0 + (std::abs(df) + std::abs(dg)) * inv_len);
-      if (err(nf) > 1e-2 * tol_) refine(nf);
+      if (err(nf) > 0.1 * tol_) refine(nf);  // a tenth: decisions at tol keep a 10x margin
       w_.new_list[h] = nf;
       // A fold: for df < 0 the plane rotates inwards about the ridge, and f's vertex v_k ends
       // up above the new facet by -df times a lever arm that is huge when p is close to the
