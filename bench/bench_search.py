@@ -32,7 +32,9 @@ YCB = ROOT.parent / "shared" / "meshes" / "ycb"
 BEGIN, END = "<!-- bench_search:begin -->", "<!-- bench_search:end -->"
 BUILTINS = ["screwdriver", "hammer", "tweezers"]
 SCANS = ["043_phillips_screwdriver", "044_flat_screwdriver", "048_hammer"]
-DEFAULT_BUDGET = 4000  # the default strategy's evaluation budget (search.hpp)
+# The default strategy's evaluation budget for 3 contacts (docs/search.md): 16000 for power
+# (L1, with the anchor sweep), 4000 for precision.
+DEFAULT_BUDGET = {"power": 16000, "precision": 4000}
 
 
 def machine():
@@ -131,7 +133,7 @@ def main(argv=None):
                 runs = {s: [run(obj, grasp, mu, s, seed, a.threads) for seed in range(a.seeds)]
                         for s in strategies}
                 long_runs = [run(obj, grasp, mu, "default", 1000 + seed, a.threads,
-                                 budget=a.long_factor * DEFAULT_BUDGET)
+                                 budget=a.long_factor * DEFAULT_BUDGET[grasp])
                              for seed in range(a.long_seeds)]
                 every = [x["quality"] for rs in list(runs.values()) + [long_runs] for x in rs
                          if x["quality"] is not None]
@@ -142,6 +144,8 @@ def main(argv=None):
                     row[s] = summary(runs[s], best_known, grasp) if s in runs and best_known else None
                 rows.append(row)
                 raw.append({"object": name, "grasp": grasp, "mu": mu, "runs": runs, "long": long_runs})
+                if a.json:  # after every row, so that an interrupted run keeps what it measured
+                    pathlib.Path(a.json).write_text(json.dumps({"rows": rows, "raw": raw}, indent=1))
                 d, p = row.get("default"), row.get("paper")
                 print(f"{name:26s} {grasp:9s} mu {mu:g}: best known {fmt(best_known, 6)}"
                       + (f"  paper mean {p['mean']:.5g} cv {100 * p['cv']:.1f}%" if p else "")
@@ -168,7 +172,8 @@ def main(argv=None):
         f"Command (from the repository root): {command}", "",
         f"3 contacts, L1 GWS, 8 cone edges, f_max 1 N, torque scale = object radius, 2000 samples "
         f"(seed 0); {a.seeds} seeds per strategy on {a.threads} threads; default budget "
-        f"{DEFAULT_BUDGET} evaluations, paper its fixed schedule. Power: epsilon (larger is better); "
+        f"{DEFAULT_BUDGET['power']} evaluations for power, {DEFAULT_BUDGET['precision']} for precision, "
+        f"paper its fixed schedule. Power: epsilon (larger is better); "
         f"precision: the precision measure (smaller is better). \"best known\": the best of every "
         f"run of the row, including {a.long_seeds} default run(s) with {a.long_factor}x the budget "
         f"(their values: in the JSON output). \"gap\": how far the default's mean is from the best "

@@ -2,7 +2,10 @@
 // from its best distinct rows. Each local search moves one contact at a time to the best
 // allowed sample of the whole surface for the other contacts fixed (an exact best
 // response), and escapes a local optimum by kicking one or two contacts (to a random
-// sample, or a few steps along the kNN graph) from the best grasp it knows.
+// sample, or a few steps along the kNN graph) from the best grasp it knows. For 3-contact
+// power grasps (L1) an anchor sweep follows: for each anchor sample, the best pair with the
+// anchor fixed against the best grasp known, which restarts the climb in other basins (the
+// local optima of the pair move share no contact with each other, so no move joins them).
 //
 // The best response is cheap because most candidates are decided without an evaluation
 // by a support-function bound (DESIGN.md section 6, branch and bound): a ball of radius

@@ -3,7 +3,8 @@
 /// Optimal grasp search over a surface sample (DESIGN.md section 3, the paper's section 3.1):
 /// the Grasp Generation List (GGL), the paper's genetic algorithm (`SearchStrategy::Paper`)
 /// and the default strategy (`SearchStrategy::Default`, a parallel multi-start search with
-/// exact best-response moves pruned by support-function bounds; see docs/search.md).
+/// exact best-response moves pruned by support-function bounds, then for 3-contact power
+/// grasps an anchor sweep; see docs/search.md).
 ///
 /// Usage (the pinocchio Model/Data split: the problem is const and shared, every thread
 /// has its own workspace inside optimize_grasp):
@@ -170,7 +171,8 @@ struct SearchOptions {
   SearchStrategy strategy = SearchStrategy::Default;
   std::uint64_t seed = 0;
   /// Evaluation budget (deterministic). 0: paper 100000 (a cap for its random phase; its
-  /// schedule itself is fixed), default 4000 for 3 contacts (scaled with n, see docs).
+  /// schedule itself is fixed), default 16000 for 3-contact power grasps under L1 (the ones
+  /// with the anchor sweep), 4000 otherwise (docs/search.md).
   std::int64_t max_evaluations = 0;
   /// Wall-time budget in seconds (not deterministic); 0 = none.
   double max_seconds = 0.0;
