@@ -257,8 +257,12 @@ void hull_full_rank(Impl& w, const Input& in, double tol, double scale, const Hu
                     HullResult& res) {
   QuickHull<D> qh(w, in.data, in.stride, in.d, in.n, tol, scale);
   qh.build();
+  if (qh.risky() && !contains_all(qh, in, tol)) {  // convex_hull widens the tolerance
+    w.widen = true;
+    return;
+  }
   write_result(w, qh, in, options, res);
-  const double angle_tol = 10.0 * options.relative_tolerance;
+  const double angle_tol = 10.0 * tol / scale;
   if (!mark_extreme<D>(w, res, in, angle_tol)) {
     // Points inside faces became vertices of an intermediate hull. Rebuild from the extreme
     // vertices only; keep that hull if it still contains every point within tol.
@@ -274,6 +278,10 @@ void hull_full_rank(Impl& w, const Input& in, double tol, double scale, const Hu
       reset_ids(w, in.n);
       select_simplex<D>(w, in, tol);
       qh.build();
+      if (qh.risky() && !contains_all(qh, in, tol)) {
+        w.widen = true;
+        return;
+      }
     }
     write_result(w, qh, in, options, res);
   }
@@ -329,6 +337,7 @@ void hull_low_rank(Impl& w, const Input& in, int rank, double tol, const HullOpt
   HullOptions sub_options = options;
   sub_options.compute_volume = false;
   sub_options.compute_neighbors = false;
+  w.sub->impl().coplanar_limit = w.coplanar_limit;
   hull_with_tolerance(w.projected, tol, sub_options, *w.sub, *w.sub_result);
   res.vertices = w.sub_result->vertices;
 }
@@ -341,6 +350,7 @@ void hull_with_tolerance(const Eigen::Ref<const Eigen::MatrixXd>& points, double
   res.dim = in.d;
   res.num_points = in.n;
   res.tolerance = tol;
+  w.widen = false;
   res.volume = 0.0;
   if (static_cast<int>(w.flag.size()) < in.n) w.flag.resize(in.n);
   reset_ids(w, in.n);
@@ -370,7 +380,34 @@ void convex_hull(const Eigen::Ref<const Eigen::MatrixXd>& points, const HullOpti
                  HullWorkspace& ws, HullResult& result) {
   check_input(points, options);
   const double scale = points.cwiseAbs().maxCoeff();
-  hull_with_tolerance(points, options.relative_tolerance * scale, options, ws, result);
+  // Near-degenerate input (points about 10 tolerances apart, or off a common hyperplane) can
+  // make a sliver facet that rounding tilts by more than tol; the build reports such cases and
+  // the hull is verified. If a point is outside by more than tol (or the facet complex broke),
+  // the hull is recomputed with a 10x larger tolerance, up to 1e-6 of the scale: result.tolerance
+  // says which was used.
+  double tol = options.relative_tolerance * scale;
+  const double cap = std::max(tol, 1e-6 * scale);
+  // The coplanarity margin (hull_quickhull.hpp) is the tolerance, capped at 1e-10 of the
+  // scale (a large user tolerance would make the cone dip by that much); widened with it.
+  ws.impl().coplanar_limit = 1e-10 * scale;
+  for (;;) {
+    bool failed;
+    try {
+      hull_with_tolerance(points, tol, options, ws, result);
+      failed = ws.impl().widen;
+    } catch (const std::runtime_error&) {
+      if (tol >= cap) throw;
+      failed = true;
+    }
+    if (!failed) return;
+    if (tol >= cap)
+      throw std::runtime_error(
+          "convex_hull: the points are too close to degenerate to be hulled reliably (a point "
+          "stayed outside the hull with tolerances up to " + std::to_string(cap) +
+          "); merge near-duplicate points or pass a larger relative_tolerance");
+    tol = std::min(cap, std::max(10.0 * tol, 1e-12 * scale));
+    ws.impl().coplanar_limit *= 10.0;
+  }
 }
 
 HullResult convex_hull(const Eigen::Ref<const Eigen::MatrixXd>& points, const HullOptions& options) {

@@ -44,7 +44,7 @@ class QuickHull {
             double tol, double scale)
       : w_(w), p_(points), stride_(stride), drt_(dim_of<D>(d)), n_(n), tol_(tol),
         rounding_(8.0 * d * std::numeric_limits<double>::epsilon() * scale),
-        coplanar_(std::max(std::min(tol, kCoplanarRelative * scale), 64.0 * rounding_)),
+        coplanar_(std::max(std::min(tol, w.coplanar_limit), 64.0 * rounding_)),
         fold_limit_(std::max(0.5 * tol, 64.0 * rounding_)),
         diameter_(2.0 * std::sqrt(double(d)) * scale),
         tsrt_(2 * drt_ + 4), gsrt_(drt_ + 2) {
@@ -61,6 +61,7 @@ class QuickHull {
     w_.pending.clear();
     w_.dropped.clear();
     dipped_ = false;
+    risky_ = false;
     if (static_cast<int>(w_.next.size()) < n_) w_.next.resize(n_);
     if (static_cast<int>(w_.flag.size()) < n_) w_.flag.resize(n_);
     reserve_pool(4 * (d + 1));
@@ -162,6 +163,9 @@ class QuickHull {
   }
 
   int pool_size() const { return w_.pool_size; }
+  /// Whether the last build met a near-degenerate configuration (see build_cone) after
+  /// which the hull should be checked against every point.
+  bool risky() const { return risky_; }
   bool alive(int f) const { return (flags(f) & kAlive) != 0; }
   const int* verts(int f) const { return T_ + std::ptrdiff_t(f) * ts_(); }
   const int* neighbors(int f) const { return T_ + std::ptrdiff_t(f) * ts_() + d_(); }
@@ -208,7 +212,6 @@ class QuickHull {
   int ts_() const { return D == Eigen::Dynamic ? tsrt_ : 2 * D + 4; }
   int gs_() const { return D == Eigen::Dynamic ? gsrt_ : D + 2; }
   static constexpr int kVisible = 1, kAlive = 2, kExcluded = 4;
-  static constexpr double kCoplanarRelative = 1e-10;  // HullOptions' default tolerance
 
   // Topology record: verts[d], nb[d], mark, flags | apex_slot << 8, apex distance (a double
   // in two ints, accessed by memcpy).
@@ -458,6 +461,9 @@ class QuickHull {
       // (a.c - b = df (a_g.c - b_g) - dg (a_f.c - b_f) < 0 at the interior point c); df < 0
       // (f visible as coplanar) can flip it: then orient by the interior point.
       const double df = apex_dist(f), dg = apex_dist(g);
+      // p within a thousand coplanarity margins of both planes: a sliver whose plane rounding
+      // tilts by more than tol far away (near-duplicate points): convex_hull then verifies.
+      risky_ |= std::max(std::abs(df), std::abs(dg)) < 1e3 * coplanar_;
       MMap a = normal_mut(nf);
       a = df * normal(g) - dg * normal(f);
       const double b = df * offset(g) - dg * offset(f);
@@ -490,6 +496,7 @@ class QuickHull {
         flags_mut(f) |= kExcluded;
         w_.excluded.push_back(f);
         folded_ = true;
+        risky_ = true;
       }
     }
   }
@@ -667,11 +674,11 @@ class QuickHull {
   double tol_;
   double rounding_;  // rounding error of one distance evaluation
   // A facet with p less than coplanar_ below it is visible (coplanar): tol, but at most
-  // kCoplanarRelative * scale and at least 64 roundings (so tolerance 0 works too). Visible-as-coplanar facets keep the visible region a ball
-  // for degenerate input (exactly coplanar points differ by rounding only), but the cone over
-  // such a facet dips below its plane by up to coplanar_ and a vertex of it can end up above
-  // the new facet by that times a lever arm (seen: 2000x): with a large user tolerance
-  // (1e-4) that broke "every point within tol"; capped, the dip stays far below tol.
+  // w.coplanar_limit (1e-10 of the scale unless convex_hull widened it) and at least 64
+  // roundings (so tolerance 0 works too). Visible-as-coplanar facets keep the visible region
+  // a ball for degenerate input (exactly coplanar points differ by rounding only), but the
+  // cone over such a facet dips below its plane by up to coplanar_ (see build_cone's folds):
+  // with a large user tolerance (1e-4) uncapped, a vertex ended up 0.2 above a facet.
   double coplanar_;
   double fold_limit_;  // how far a visible facet's vertex may end up above its cone facet
   double diameter_;    // bounds any distance between input points: 2 sqrt(d) scale
@@ -683,6 +690,7 @@ class QuickHull {
   int num_visible_ = 0, num_horizon_ = 0;
   bool dipped_ = false;  // a cone was built over a facet visible as coplanar
   bool folded_ = false;  // build_cone: a cone facet folded over (then undo_cone, again)
+  bool risky_ = false;   // a sliver or a fold was met: the caller should verify the hull
   bool exact_codes_ = false;  // ridge keys are vertex bit sets (n <= 64)
 };
 

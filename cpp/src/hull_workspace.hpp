@@ -21,6 +21,8 @@ struct HullWorkspace::Impl {
   std::vector<int> free_ids;
   int pool_size = 0;
   unsigned epoch = 0;
+  bool widen = false;  // the last hull failed its check: convex_hull retries with a larger tol
+  double coplanar_limit = 0.0;  // cap of the coplanarity margin (absolute), set by convex_hull
 
   // Points.
   std::vector<int> next;   // intrusive singly linked outside lists

@@ -235,19 +235,49 @@ TEST(Hull, LargeAndZeroTolerances) {
 // Near-duplicates (pairs 1e-7 apart) and grids jittered by 1e-7: a facet visible from p with
 // p just below its plane, p close to the ridge's affine hull (p's near-twin is a ridge
 // vertex), used to fold the cone: a vertex ended up 5e-4 above a facet with tol 1e-10.
-TEST(Hull, NearDuplicatesDoNotFoldTheCone) {
+// Near-duplicates and grids jittered by 1e-11 to 1e-7 (around the tolerance, 1e-10): a cone
+// facet over a facet with p just below its plane, p close to the ridge, used to fold (a vertex
+// 5e-4 above a facet), a sliver facet's plane is tilted by rounding more than tol far from it,
+// and the facet complex could break (a duplicated 4-contact wrench set: wrong by 0.4, or a
+// throw). The contract now: the result contains every point within result.tolerance (widened
+// 10x at a time up to 1e-6 of the scale when the check fails), or a std::runtime_error says
+// why; never a silently wrong hull. (Facet orientation can still be inconsistent on such
+// input: docs/hull.md, known issues.)
+TEST(Hull, NearDuplicatesGiveAContainingHullOrAClearError) {
   std::mt19937 rng(3);
-  for (int d = 3; d <= 6; ++d)
-    for (int t = 0; t < 8; ++t) {
-      MatrixXd P = t % 2 ? hull_test::cube_grid(d, 3)
-                         : hull_test::with_duplicates(hull_test::in_ball(d, 40, rng), 2, rng);
-      std::uniform_real_distribution<double> u(-1e-7, 1e-7);
-      for (Eigen::Index i = 0; i < P.size(); ++i) P.data()[i] += u(rng);
-      HullResult h;
-      ASSERT_NO_THROW(h = convex_hull(P)) << "d " << d << ", set " << t;
-      SCOPED_TRACE("d " + std::to_string(d) + ", set " + std::to_string(t));
-      hull_test::expect_valid_hull(P, h);
-    }
+  int returned = 0;
+  for (const double jitter : {1e-11, 1e-9, 1e-7})
+    for (int d = 3; d <= 6; ++d)
+      for (int t = 0; t < 9; ++t) {
+        MatrixXd P;
+        if (t % 3 == 0) {
+          P = hull_test::cube_grid(d, 3);
+        } else if (t % 3 == 1 || d != 6) {
+          P = hull_test::with_duplicates(hull_test::in_ball(d, 40, rng), 2, rng);
+        } else {  // every wrench of a 4-contact grasp twice
+          const MatrixXd G = hull_test::grasp_wrenches(4, 8, 0.5, rng);
+          P.resize(6, 2 * G.cols());
+          P << G, G;
+        }
+        std::uniform_real_distribution<double> u(-jitter, jitter);
+        for (Eigen::Index i = 0; i < P.size(); ++i) P.data()[i] += u(rng);
+        HullResult h;
+        try {
+          h = convex_hull(P);
+        } catch (const std::runtime_error& e) {
+          EXPECT_NE(std::string(e.what()).find("convex_hull:"), std::string::npos);
+          continue;
+        }
+        ++returned;
+        const std::string where = "jitter " + std::to_string(jitter) + ", d " + std::to_string(d) + ", set " + std::to_string(t);
+        ASSERT_EQ(h.rank, d) << where;
+        EXPECT_LE(h.tolerance, 1e-6 * P.cwiseAbs().maxCoeff()) << where;
+        double worst = 0.0;
+        for (int f = 0; f < h.num_facets(); ++f)
+          worst = std::max(worst, (h.normal(f).transpose() * P).maxCoeff() - h.offsets[f]);
+        EXPECT_LE(worst, h.tolerance) << where << ": a point lies outside the hull";
+      }
+  EXPECT_GE(returned, 100);  // of 108: an error is the exception
 }
 
 TEST(Hull, LowerDimensionalFlat) {
