@@ -194,6 +194,15 @@ bool mark_extreme(Impl& w, const HullResult& res, const Input& in, double angle_
   return all;
 }
 
+/// Whether a risky build (QuickHull::risky) must be verified: always, unless checking every
+/// point against every facet would cost more than about 50 ms (5e7 distances; large 3-D
+/// clouds), where the near-degenerate case is left unverified (docs/hull.md).
+template <int D>
+bool needs_check(Impl& w, const QuickHull<D>& qh, const Input& in) {
+  const double facets = double(qh.pool_size()) - double(w.free_ids.size());
+  return qh.risky() && double(in.n) * facets <= 5e7;
+}
+
 template <int D>
 bool contains_all(const QuickHull<D>& qh, const Input& in, double tol) {
   for (int f = 0; f < qh.pool_size(); ++f) {
@@ -257,7 +266,7 @@ void hull_full_rank(Impl& w, const Input& in, double tol, double scale, const Hu
                     HullResult& res) {
   QuickHull<D> qh(w, in.data, in.stride, in.d, in.n, tol, scale);
   qh.build();
-  if (qh.risky() && !contains_all(qh, in, tol)) {  // convex_hull widens the tolerance
+  if (needs_check(w, qh, in) && !contains_all(qh, in, tol)) {  // convex_hull widens the tolerance
     w.widen = true;
     return;
   }
@@ -278,7 +287,7 @@ void hull_full_rank(Impl& w, const Input& in, double tol, double scale, const Hu
       reset_ids(w, in.n);
       select_simplex<D>(w, in, tol);
       qh.build();
-      if (qh.risky() && !contains_all(qh, in, tol)) {
+      if (needs_check(w, qh, in) && !contains_all(qh, in, tol)) {
         w.widen = true;
         return;
       }

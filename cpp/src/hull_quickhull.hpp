@@ -461,9 +461,10 @@ class QuickHull {
       // (a.c - b = df (a_g.c - b_g) - dg (a_f.c - b_f) < 0 at the interior point c); df < 0
       // (f visible as coplanar) can flip it: then orient by the interior point.
       const double df = apex_dist(f), dg = apex_dist(g);
-      // p within a thousand coplanarity margins of both planes: a sliver whose plane rounding
+      // p within a hundred coplanarity margins of both planes: a sliver whose plane rounding
       // tilts by more than tol far away (near-duplicate points): convex_hull then verifies.
-      risky_ |= std::max(std::abs(df), std::abs(dg)) < 1e3 * coplanar_;
+      // (A thousand also caught neighbouring facets of dense spheres, 30k points and more.)
+      risky_ |= std::max(std::abs(df), std::abs(dg)) < 1e2 * coplanar_;
       MMap a = normal_mut(nf);
       a = df * normal(g) - dg * normal(f);
       const double b = df * offset(g) - dg * offset(f);
