@@ -194,15 +194,6 @@ bool mark_extreme(Impl& w, const HullResult& res, const Input& in, double angle_
   return all;
 }
 
-/// Whether a risky build (QuickHull::risky) must be verified: always, unless checking every
-/// point against every facet would cost more than about 50 ms (5e7 distances; large 3-D
-/// clouds), where the near-degenerate case is left unverified (docs/hull.md).
-template <int D>
-bool needs_check(Impl& w, const QuickHull<D>& qh, const Input& in) {
-  const double facets = double(qh.pool_size()) - double(w.free_ids.size());
-  return qh.risky() && double(in.n) * facets <= 5e7;
-}
-
 template <int D>
 bool contains_all(const QuickHull<D>& qh, const Input& in, double tol) {
   for (int f = 0; f < qh.pool_size(); ++f) {
@@ -211,6 +202,18 @@ bool contains_all(const QuickHull<D>& qh, const Input& in, double tol) {
       if (qh.distance(f, q) > tol) return false;
   }
   return true;
+}
+
+/// After a risky build (QuickHull::risky), whether every point is within tol; if not, sets
+/// w.widen for convex_hull to retry with a larger tolerance. Not checked when it would cost
+/// more than about 50 ms (5e7 distances; large 3-D clouds): such near-degenerate input is left
+/// unverified (docs/hull.md).
+template <int D>
+bool verified(Impl& w, const QuickHull<D>& qh, const Input& in, double tol) {
+  const double facets = double(qh.pool_size()) - double(w.free_ids.size());
+  if (!qh.risky() || double(in.n) * facets > 5e7 || contains_all(qh, in, tol)) return true;
+  w.widen = true;
+  return false;
 }
 
 template <int D>
@@ -266,10 +269,7 @@ void hull_full_rank(Impl& w, const Input& in, double tol, double scale, const Hu
                     HullResult& res) {
   QuickHull<D> qh(w, in.data, in.stride, in.d, in.n, tol, scale);
   qh.build();
-  if (needs_check(w, qh, in) && !contains_all(qh, in, tol)) {  // convex_hull widens the tolerance
-    w.widen = true;
-    return;
-  }
+  if (!verified(w, qh, in, tol)) return;
   write_result(w, qh, in, options, res);
   const double angle_tol = 10.0 * tol / scale;
   if (!mark_extreme<D>(w, res, in, angle_tol)) {
@@ -287,10 +287,7 @@ void hull_full_rank(Impl& w, const Input& in, double tol, double scale, const Hu
       reset_ids(w, in.n);
       select_simplex<D>(w, in, tol);
       qh.build();
-      if (needs_check(w, qh, in) && !contains_all(qh, in, tol)) {
-        w.widen = true;
-        return;
-      }
+      if (!verified(w, qh, in, tol)) return;
     }
     write_result(w, qh, in, options, res);
   }
@@ -348,6 +345,7 @@ void hull_low_rank(Impl& w, const Input& in, int rank, double tol, const HullOpt
   sub_options.compute_neighbors = false;
   w.sub->impl().coplanar_limit = w.coplanar_limit;
   hull_with_tolerance(w.projected, tol, sub_options, *w.sub, *w.sub_result);
+  w.widen = w.sub->impl().widen;  // a failed hull in the flat fails this one too
   res.vertices = w.sub_result->vertices;
 }
 

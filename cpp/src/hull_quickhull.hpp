@@ -355,19 +355,9 @@ class QuickHull {
     w_.excluded.clear();
   }
 
-  /// A facet f visible from p by less than coplanar_ (p barely above it, or below it within
-  /// coplanar_) is checked before its cone is built: for each of its horizon ridges the new
-  /// facet "f with slot k replaced by p" rotates f's plane about the ridge towards p, and when
-  /// p is below f's plane it rotates inwards, so f's vertex v_k ends up above the new facet by
-  /// |dist| times a lever arm that is huge when p is close to the ridge's affine hull (seen:
-  /// 1e7, a near-duplicate of a ridge vertex, 5e-4 above a facet with tol 1e-10). Such an f,
-  /// or one whose pencil with the horizon neighbour is rounding noise (p on both planes), is
-  /// excluded from the visible set: p is on or below its plane, so keeping it is right.
-  /// Returns whether any facet was excluded (then the visible set is searched again).
   /// Undoes build_cone (the new facets go back to the free list, the horizon facets' links
   /// back to the visible facets) and clears the visible marks for a new search.
   void undo_cone() {
-    const int d = d_();
     const int* hz = w_.horizon.data();
     for (int h = static_cast<int>(w_.new_list.size()) - 1; h >= 0; --h) {
       const int nf = w_.new_list[h], f = hz[h] >> 3, k = hz[h] & 7;
@@ -378,15 +368,15 @@ class QuickHull {
     }
     w_.new_list.clear();
     for (int i = 0; i < num_visible_; ++i) flags_mut(w_.vis_list[i]) &= ~kVisible;
-    (void)d;
   }
 
   /// 1. The facets visible from p: breadth-first from f0 over facet neighbours, into
-  ///    w.vis_list[0 .. num_visible_). A facet is visible when p is above it or on its
-  ///    hyperplane within tol: then p is at least tol below every horizon facet, so the new
-  ///    ridges there are convex by a margin that rounding cannot undo (the visible region
-  ///    stays a topological ball for degenerate input), and p is at least tol off the affine
-  ///    hull of every horizon ridge (no flat new facet). It also lists the horizon ridges.
+  ///    w.vis_list[0 .. num_visible_). A facet is visible when p is above it or less than
+  ///    coplanar_ below it (and it is not kept out by build_cone's fold test): then p is at
+  ///    least coplanar_ below every other horizon facet, so the new ridges there are convex by
+  ///    a margin that rounding cannot undo (the visible region stays a topological ball for
+  ///    degenerate input), and p is that far off the affine hull of their horizon ridges (no
+  ///    flat new facet). It also lists the horizon ridges.
   ///    Branch-free: every neighbour's distance, mark and flag are written whether it was seen
   ///    before or not (the same values again), and it is appended to the list always but
   ///    counted only when new and visible; visibility is unpredictable, a mispredicted branch
@@ -456,8 +446,8 @@ class QuickHull {
       n[k] = g;
       nbmut(g)[find_slot(neighbors(g), f)] = nf;
       // The new hyperplane is the member of the pencil through the ridge (spanned by f's and
-      // g's) that contains p. dg <= -tol: p is off aff(ridge) by at least tol, so it is well
-      // defined. For df >= 0 it is a positive combination of outward normals, so outward
+      // g's) that contains p. dg <= -coplanar_ (unless g was kept out of the visible set): p
+      // is off aff(ridge) by at least that, so it is well defined. For df >= 0 it is a positive combination of outward normals, so outward
       // (a.c - b = df (a_g.c - b_g) - dg (a_f.c - b_f) < 0 at the interior point c); df < 0
       // (f visible as coplanar) can flip it: then orient by the interior point.
       const double df = apex_dist(f), dg = apex_dist(g);
@@ -489,11 +479,10 @@ class QuickHull {
       // fold needs |dg| (limit - err(f)) < -df (diameter + limit). That bound is tested first,
       // without branches (df < 0 for a third of the visible facets of a wrench set: exact
       // coplanarity, -1e-17), and e itself only when it passes (rare).
-      bool maybe = (df < 0.0) & (std::abs(dg) * (fold_limit_ - err(f)) < -df * (diameter_ + fold_limit_));
-      if (!w_.excluded.empty()) maybe |= std::abs(df) + std::abs(dg) < 64.0 * rounding_;
-      if (maybe && f != w_.vis_list[0] && (flags(f) & kExcluded) == 0 &&
-          (df >= 0.0 || normal(nf).dot(pt(verts(f)[k])) - offset(nf) > fold_limit_ ||
-           std::abs(df) + std::abs(dg) < 64.0 * rounding_)) {
+      const bool noise = !w_.excluded.empty() && std::abs(df) + std::abs(dg) < 64.0 * rounding_;
+      const bool maybe = (df < 0.0) & (std::abs(dg) * (fold_limit_ - err(f)) < -df * (diameter_ + fold_limit_));
+      if ((maybe || noise) && f != w_.vis_list[0] && (flags(f) & kExcluded) == 0 &&
+          (noise || normal(nf).dot(pt(verts(f)[k])) - offset(nf) > fold_limit_)) {
         flags_mut(f) |= kExcluded;
         w_.excluded.push_back(f);
         folded_ = true;
@@ -650,7 +639,7 @@ class QuickHull {
   }
 
   /// The slot of value v among the d entries at x (present by construction). Branch-free for
-  /// a fixed dimension: the searches in the walk are short and unpredictable.
+  /// a fixed dimension: these searches are short and unpredictable.
   int find_slot(const int* x, int v) const {
     if (D != Eigen::Dynamic) {
       int j = 0;
