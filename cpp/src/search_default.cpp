@@ -35,7 +35,10 @@ namespace {
 constexpr int kSeedTasks = 32;
 constexpr int kSweepTasks = 16;    // anchor-sweep tasks per round (phase 3)
 constexpr int kSweepRounds = 8;    // sweep rounds (the incumbent is shared between rounds)
-constexpr double kSweepShare = 0.6;          // share of the evaluation budget for the sweep
+// Share of the evaluation budget for the sweep (the seeding takes 10%, the local searches the
+// rest). 0.6 starved the local searches on the screwdrivers, whose anchors mostly end at the
+// evaluation cap: docs/search.md, "Budget split".
+constexpr double kSweepShare = 0.3;
 constexpr std::int64_t kEvaluationsPerAnchor = 32;  // anchors swept = budget / this
 constexpr std::int64_t kMinAnchors = 256;
 constexpr std::size_t kPairCap = 20000;       // candidate pairs kept by one pair move
