@@ -60,7 +60,9 @@ class QuickHull {
     w_.free_ids.clear();
     w_.pending.clear();
     w_.dropped.clear();
+    w_.excluded.clear();  // left by a build that threw (alloc resets the flags)
     dipped_ = false;
+    ever_dipped_ = false;
     risky_ = false;
     if (static_cast<int>(w_.next.size()) < n_) w_.next.resize(n_);
     if (static_cast<int>(w_.flag.size()) < n_) w_.flag.resize(n_);
@@ -136,6 +138,7 @@ class QuickHull {
       // wrench sets every point is a vertex and the list is empty.)
       if (!dipped_ || w_.dropped.empty()) break;
       if (round > n_) throw std::runtime_error("convex_hull: points kept leaving the hull (numerical failure)");
+      ever_dipped_ = true;
       dipped_ = false;
       std::size_t kept = 0;
       for (std::size_t i = 0; i < w_.dropped.size(); ++i) {
@@ -346,6 +349,8 @@ class QuickHull {
       find_visible(f0, p);
       build_cone(p);
     }
+    if (inverted_)
+      throw std::runtime_error("convex_hull: a cone facet came out inverted (numerical failure)");
     if (exact_codes_)
       link_cone<true>();
     else
@@ -433,6 +438,7 @@ class QuickHull {
     const int nh = num_horizon_;
     w_.new_list.resize(nh);
     folded_ = false;
+    inverted_ = false;
     for (int h = 0; h < nh; ++h) {
       const int f = hz[h] >> 3, k = hz[h] & 7;
       const int g = nb(f, k);
@@ -454,7 +460,8 @@ class QuickHull {
       // p within a hundred coplanarity margins of both planes: a sliver whose plane rounding
       // tilts by more than tol far away (near-duplicate points): convex_hull then verifies.
       // (A thousand also caught neighbouring facets of dense spheres, 30k points and more.)
-      risky_ |= std::max(std::abs(df), std::abs(dg)) < 1e2 * coplanar_;
+      const bool sliver = std::max(std::abs(df), std::abs(dg)) < 1e2 * coplanar_;
+      risky_ |= sliver;
       MMap a = normal_mut(nf);
       a = df * normal(g) - dg * normal(f);
       const double b = df * offset(g) - dg * offset(f);
@@ -488,6 +495,30 @@ class QuickHull {
         folded_ = true;
         risky_ = true;
       }
+      // An inverted cone facet: "f with v_k replaced by p" has f's orientation only if p and
+      // v_k are on the same side of the hyperplane through the ridge and the interior point.
+      // A visible-as-coplanar f (df < 0) with p just below both f and g but beyond the ridge,
+      // over g (f and g nearly coplanar: grids, duplicates jittered by 1e-11 to 1e-7), gives a
+      // facet whose vertex order is inverted relative to its (right) normal: it overlaps g
+      // and the facet complex covers the boundary with degrees +1, +1, -1 there. Seen only
+      // with p within 25 coplanarity margins of both planes, so tested on slivers only (a
+      // d x d determinant; never met in the wrench-set benchmark); f is then kept out of the
+      // visible set like a fold (p is below its plane). If f cannot be (the first visible
+      // facet), add_point fails the build (a wider tolerance is tried).
+      if (__builtin_expect(sliver, 0)) check_inverted(f, nf);
+    }
+  }
+
+  /// build_cone's test of a sliver cone facet nf built over visible facet f (out of line:
+  /// the determinant would crowd the hot loop).
+  __attribute__((noinline, cold)) void check_inverted(int f, int nf) {
+    if (orientation(nf) > 0.0) return;
+    inverted_ = true;
+    risky_ = true;
+    if (f != w_.vis_list[0] && (flags(f) & kExcluded) == 0) {
+      flags_mut(f) |= kExcluded;
+      w_.excluded.push_back(f);
+      folded_ = true;
     }
   }
 
@@ -496,8 +527,10 @@ class QuickHull {
   ///    codes (w.code: bit i for n <= 64, which makes keys exact; else 64-bit hashes, and the
   ///    vertex sets are compared on a key match) in an open-addressing table. The first
   ///    facet on a ridge inserts it (and sets that neighbour to -1), the second matches it
-  ///    and links both; a matched entry is skipped by later probes, so a ridge met once or
-  ///    three times leaves a -1 that the final check turns into a topology failure.
+  ///    and links both; a matched entry stays in the table, marked, so a ridge met once or
+  ///    more than twice (four times when the visible region is pinched at a (d-2)-face, which
+  ///    a skipped matched entry used to pair arbitrarily) leaves a negative neighbour that the
+  ///    final check turns into a topology failure.
   template <bool Exact>
   void link_cone() {
     const int d = d_();
@@ -515,7 +548,7 @@ class QuickHull {
     if (Exact)
       std::fill(key, key + size, std::uint64_t(0));  // 0: empty
     else
-      std::fill(val, val + size, -1);  // -1 empty, -2 matched, else facet << 3 | slot
+      std::fill(val, val + size, -1);  // -1 empty, <= -2 matched, else facet << 3 | slot
     const std::uint64_t* code = w_.code.data();
     const int* news = w_.new_list.data();
     // The ridges' keys first, then the table (two simple loops need fewer registers than
@@ -527,6 +560,7 @@ class QuickHull {
     }
     std::uint64_t* rr = w_.ridge_r.data();
     int* rid = w_.ridge_id.data();
+    const bool strict = ever_dipped_ || dipped_ || !w_.excluded.empty();
     for (int i = 0, c = 0; i < nn; ++i) {
       const int nf = news[i], k = apex_slot(nf);
       const int* v = verts(nf);
@@ -544,26 +578,45 @@ class QuickHull {
       std::size_t t = (r * 0x9E3779B97F4A7C15ull) >> shift;
       if (Exact) {
         // Keys are bit sets of d - 1 vertices: (key & ~r) == 0 means equal or empty (0),
-        // one test; a matched entry becomes all ones, which equals no key. Which of the
-        // two it is is unpredictable: the rest selects by masks, without branches.
+        // one test. Which of the two it is is unpredictable: the rest selects by masks,
+        // without branches. A matched entry keeps its key, its value gets the sign bit: a
+        // third ridge with that key (a visible region pinched at a (d-2)-face: the ridge met
+        // four times, which pairs facets arbitrarily and broke orientations) gets a
+        // negative neighbour, a topology failure below.
         while ((key[t] & ~r) != 0) t = (t + 1) & mask;
+        // (Written like this, the mask a 64-bit one, it costs 0.6% of a 24-point hull in
+        // instructions; with a 32-bit mask the compiler's code cost 3%.)
         const std::uint64_t m64 = std::uint64_t(0) - std::uint64_t(key[t] != 0);
-        const int m = static_cast<int>(m64);  // all ones when matched
+        const int m = static_cast<int>(m64);     // all ones when matched
         const int e = (val[t] & m) | (me & ~m);  // the partner, or this ridge itself
-        nbmut(e >> 3)[e & 7] = nf;               // unmatched: a scratch write, overwritten next
-        nbmut(nf)[s] = (e >> 3) | ~m;            // -1 when unmatched
-        key[t] = r | m64;
-        val[t] = me;
+        const int live = e & std::numeric_limits<int>::max();
+        nbmut(live >> 3)[live & 7] = nf;  // unmatched: a scratch write, overwritten next
+        nbmut(nf)[s] = (e >> 3) | ~m;     // -1 when unmatched, < 0 on a third ridge
+        key[t] = r;
+        val[t] = me | (m & std::numeric_limits<int>::min());
       } else {
+        // A matched entry keeps its first ridge as -2 - (facet << 3 | slot): a third ridge
+        // on it is a topology failure (see the exact case). Probing matched entries costs 6%
+        // of a 3-D sphere's hull, so only once a cone has dipped or facets were kept out
+        // (in exact arithmetic the visible region is a ball while the hull is convex).
         int e;
-        for (;; t = (t + 1) & mask) {
-          e = val[t];
-          if (e == -1 || (e >= 0 && key[t] == r && same_ridge(nf, s, e >> 3, e & 7))) break;
+        if (strict) {
+          for (;; t = (t + 1) & mask) {
+            e = val[t];
+            const int x = e >= 0 ? e : -2 - e;
+            if (e == -1 || (key[t] == r && same_ridge(nf, s, x >> 3, x & 7))) break;
+          }
+          if (e < -1) topology_failure();
+        } else {
+          for (;; t = (t + 1) & mask) {
+            e = val[t];
+            if (e == -1 || (e >= 0 && key[t] == r && same_ridge(nf, s, e >> 3, e & 7))) break;
+          }
         }
         if (e >= 0) {
           nbmut(e >> 3)[e & 7] = nf;
           nbmut(nf)[s] = e >> 3;
-          val[t] = -2;
+          val[t] = -2 - e;
         } else {
           nbmut(nf)[s] = -1;
           key[t] = r;
@@ -679,7 +732,9 @@ class QuickHull {
   Vec interior_;
   int num_visible_ = 0, num_horizon_ = 0;
   bool dipped_ = false;  // a cone was built over a facet visible as coplanar
+  bool ever_dipped_ = false;  // dipped_ was set in this build (and reset by build's rounds)
   bool folded_ = false;  // build_cone: a cone facet folded over (then undo_cone, again)
+  bool inverted_ = false;  // build_cone: a cone facet came out inverted (see there)
   bool risky_ = false;   // a sliver or a fold was met: the caller should verify the hull
   bool exact_codes_ = false;  // ridge keys are vertex bit sets (n <= 64)
 };
