@@ -500,11 +500,14 @@ class QuickHull {
       // A visible-as-coplanar f (df < 0) with p just below both f and g but beyond the ridge,
       // over g (f and g nearly coplanar: grids, duplicates jittered by 1e-11 to 1e-7), gives a
       // facet whose vertex order is inverted relative to its (right) normal: it overlaps g
-      // and the facet complex covers the boundary with degrees +1, +1, -1 there. Seen only
+      // and the facet complex covers the boundary with degrees +1, +1, -1 there. Seen mostly
       // with p within 25 coplanarity margins of both planes, so tested on slivers only (a
       // d x d determinant; never met in the wrench-set benchmark); f is then kept out of the
       // visible set like a fold (p is below its plane). If f cannot be (the first visible
-      // facet), add_point fails the build (a wider tolerance is tried).
+      // facet), add_point fails the build (a wider tolerance is tried). Not caught: the same
+      // with p far below g (|dg| ~ 0.07; 3 facets of 849k over 432 near-degenerate sets,
+      // seeds 3 to 6 of test_hull's sweep; testing those too would also test exact
+      // coplanarity, df ~ -1e-17, a third of a wrench set's cone facets).
       if (__builtin_expect(sliver, 0)) check_inverted(f, nf);
     }
   }
