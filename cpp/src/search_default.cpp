@@ -272,12 +272,16 @@ class LocalSearch {
     failed_single_.assign(static_cast<std::size_t>(sh_.n), -1);
     failed_pair_.assign(static_cast<std::size_t>(sh_.n * sh_.n), -1);
     if (start_quality) {
+      // Not evaluated here, so the workspace holds another grasp's wrenches and hull (of the
+      // task that ran last on this thread: scheduling-dependent); only the quality's own
+      // weakest direction is learned, which keeps the result independent of the threads.
       cur_q_ = *start_quality;
+      if (sh_.type == GraspType::Power && qualifies(cur_q_)) lw_.add_direction(sh_, cur_q_.weakest_direction);
     } else {
       cur_q_ = evaluate(cur_.data());
+      learn(cur_q_, [](int) {});
     }
     cur_key_ = exact_key(sh_, cur_q_, cur_.data());
-    learn(cur_q_, [](int) {});
     best_ = cur_;
     best_q_ = cur_q_;
     best_key_ = cur_key_;
