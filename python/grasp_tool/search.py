@@ -148,6 +148,14 @@ def _int(name, value, lo, hi=None):
     return int(value)
 
 
+def _real(value):
+    """float(value) for a real number; NaN for anything else (a string, a bool, an array), so
+    that the caller's range check names the field."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        return math.nan
+    return float(value)
+
+
 def _mus(mu):
     values = list(mu) if isinstance(mu, (list, tuple, np.ndarray)) else [mu]
     if not values:
@@ -303,10 +311,10 @@ def optimize(obj, *, contacts=3, mu=0.5, grasp="power", strategy="default", seed
     if progress is not None and not callable(progress):
         raise ValueError(f"progress: expected None or a callable progress(done, total), got {progress!r}")
     c = Constraints.from_value(constraints)
-    max_aperture = math.inf if c.max_aperture is None else float(c.max_aperture)
+    max_aperture = math.inf if c.max_aperture is None else _real(c.max_aperture)
     if not (max_aperture > 0):
         raise ValueError(f"constraints['max_aperture']: expected a distance > 0 (m) or None, got {c.max_aperture!r}")
-    min_spacing = float(c.min_spacing or 0.0)
+    min_spacing = 0.0 if c.min_spacing is None else _real(c.min_spacing)
     if not (math.isfinite(min_spacing) and min_spacing >= 0):
         raise ValueError(f"constraints['min_spacing']: expected a distance >= 0 (m), got {c.min_spacing!r}")
     boxes, allowed = _boxes_or_mask(c.exclude, k)
