@@ -43,6 +43,10 @@ constexpr std::int64_t kEvaluationsPerAnchor = 32;  // anchors swept = budget / 
 constexpr std::int64_t kMinAnchors = 256;
 constexpr std::size_t kPairCap = 20000;       // candidate pairs kept by one pair move
 constexpr std::size_t kAnchorPairCap = 4000;  // the same for a sweep anchor
+// Pairs one pair move may test after the masks: every pair of a 2000-sample set (so no cap
+// below that), but a 20000-sample set with a weak incumbent would otherwise test all 2e8
+// pairs against the line-moment bounds, for minutes per move.
+constexpr std::int64_t kPairVisits = 2'000'000;
 constexpr std::int64_t kMoveEvals = 100;     // evaluations a move spends without improving
 constexpr std::int64_t kAnchorEvals = 24;    // the same for a sweep anchor
 constexpr int kSeedKeep = 16;       // rows kept per seeding task
@@ -610,7 +614,10 @@ class LocalSearch {
     if (fixed3 >= 0)
       for (int k : cand) lm[static_cast<std::size_t>(k)] = line_moment(fixed3, k);
     const std::size_t cap = anchor_mode_ ? kAnchorPairCap : kPairCap;
-    for (int v = 0; v < nc && heap.size() < cap; ++v) {
+    std::int64_t visits = 0;
+    for (int v = 0; v < nc && heap.size() < cap && visits < kPairVisits; ++v) {
+      // A time limit or a cancel is noticed within a move too (the evaluations cannot change here).
+      if ((v & 255) == 255 && exhausted()) break;
       const int k = cand[static_cast<std::size_t>((offset + static_cast<std::int64_t>(v) * stride) % nc)];
       // Partners k2 > k only: each unordered pair once.
       const int w0 = (k + 1) >> 6;
@@ -632,6 +639,7 @@ class LocalSearch {
       for (int w = w0; w < kw; ++w)
         for (std::uint64_t x = acc[static_cast<std::size_t>(w)]; x; x &= x - 1) {
           const int k2 = w * 64 + __builtin_ctzll(x);
+          ++visits;
           if (!p_.pair_ok(k, k2)) continue;
           if ((k == cur_i && k2 == cur_j) || (k == cur_j && k2 == cur_i)) continue;
           double b = std::numeric_limits<double>::infinity();
@@ -1042,7 +1050,12 @@ SearchResult run_default(const SearchProblem& problem, const SearchOptions& opti
             order.size(), static_cast<std::size_t>(std::max<std::int64_t>(kMinAnchors, budget / kEvaluationsPerAnchor))));
     }
     std::int64_t sweep_used = 0;
-    const int rounds = kSweepRounds;
+    // Every task gets at least one anchor's evaluations (kAnchorEvals) per round: a small
+    // budget runs fewer rounds, none below 16 x 24 (an anchor's pair move costs its
+    // enumeration even when it evaluates nothing, so tiny budgets must not sweep 256 anchors).
+    const int rounds = static_cast<int>(std::min<std::int64_t>(
+        kSweepRounds, sweep_budget / (static_cast<std::int64_t>(T) * kAnchorEvals)));
+    if (rounds < 1) return;
     const std::size_t per_round = (order.size() + rounds - 1) / rounds;
     for (int round = 0; round < rounds && !control.stop && !ggl.empty(); ++round) {
       const std::size_t lo = std::min(order.size(), per_round * static_cast<std::size_t>(round));
