@@ -1045,17 +1045,16 @@ SearchResult run_default(const SearchProblem& problem, const SearchOptions& opti
       Rng rng(options.seed, kSweep, std::uint64_t{1} << 40);
       for (std::size_t a = order.size(); a > 1; --a)
         std::swap(order[a - 1], order[static_cast<std::size_t>(rng.below(static_cast<int>(a)))]);
+      // At most one anchor per sweep evaluation: an anchor's pair move costs its enumeration
+      // even when it evaluates nothing (256 anchors on a 20000-sample set took 40 s with
+      // budget=50).
       if (!timed_only)
         order.resize(std::min<std::size_t>(
-            order.size(), static_cast<std::size_t>(std::max<std::int64_t>(kMinAnchors, budget / kEvaluationsPerAnchor))));
+            order.size(), static_cast<std::size_t>(std::min<std::int64_t>(
+                              sweep_budget, std::max<std::int64_t>(kMinAnchors, budget / kEvaluationsPerAnchor)))));
     }
     std::int64_t sweep_used = 0;
-    // Every task gets at least one anchor's evaluations (kAnchorEvals) per round: a small
-    // budget runs fewer rounds, none below 16 x 24 (an anchor's pair move costs its
-    // enumeration even when it evaluates nothing, so tiny budgets must not sweep 256 anchors).
-    const int rounds = static_cast<int>(std::min<std::int64_t>(
-        kSweepRounds, sweep_budget / (static_cast<std::int64_t>(T) * kAnchorEvals)));
-    if (rounds < 1) return;
+    const int rounds = kSweepRounds;
     const std::size_t per_round = (order.size() + rounds - 1) / rounds;
     for (int round = 0; round < rounds && !control.stop && !ggl.empty(); ++round) {
       const std::size_t lo = std::min(order.size(), per_round * static_cast<std::size_t>(round));

@@ -207,10 +207,10 @@ def test_time_budget(hammer_small):
 
 
 def test_dense_sample_stays_bounded():
-    # 20000 samples, budget=50: the sweep used to run 128 anchor pair moves whatever the
-    # budget, each testing up to all 2e8 pairs against its bounds (> 120 s measured before the
-    # fix). Now a small budget runs fewer sweep rounds (none here), and a pair move tests at
-    # most 2e6 pairs and watches the clock (about 1 s here).
+    # 20000 samples, budget=50: the sweep used to run at least 256 anchor pair moves whatever
+    # the budget, each testing up to all 2e8 pairs against its bounds (> 120 s measured before
+    # the fix). Now it sweeps at most one anchor per sweep evaluation (15 here), and a pair
+    # move tests at most 2e6 pairs and watches the clock (about 1.5 s here).
     dense = gt.load_object(HAMMER, samples=20000, seed=0)
     res = gt.optimize(dense, budget=50, threads=2)
     assert res.found and res.stats.evaluations <= 50 + 64
