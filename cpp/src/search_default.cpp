@@ -164,11 +164,10 @@ struct LocalWorkspace {
   HullResult hull;
   std::vector<Wrench> pair_dirs;
   std::vector<double> ext_support, ext_fixed;
-  std::vector<std::uint64_t> bits;
-  std::vector<std::vector<int>> cover;
-  std::vector<std::uint64_t> unc_all;
-  std::vector<int> branch;
-  std::vector<std::uint64_t> acc;
+  // Pair-move enumeration: per required direction the mask of the samples covering it, the
+  // candidates' mask, the required directions and their cover counts, the partner mask.
+  std::vector<std::uint64_t> masks, cand_mask, acc;
+  std::vector<int> required, cover_count;
   std::vector<Wrench> line_moments;
   // Directions specific to one best response: +-the weakest singular directions of the
   // fixed contacts' wrenches (for n = 3 their null space: the moment about the line through
@@ -510,8 +509,8 @@ class LocalSearch {
   /// Moves contacts i and j together to the best pair of the whole surface for the others
   /// fixed, by branch and bound: a candidate pair must, along every direction where the
   /// fixed contacts' support is at most t (the incumbent epsilon), have a contact with
-  /// support above t. Pairs are enumerated by branching on the most constrained such
-  /// direction. For n = 3 the directions include the moments about the fixed contact
+  /// support above t. A first sample's partners are the AND of the masks of the directions it
+  /// leaves uncovered (partners above it only: each pair once). For n = 3 the directions include the moments about the fixed contact
   /// (26 axes) and, per pair, the moments about the lines through two of the three contacts.
   bool pair_best_response(int i, int j) {
     const int n = sh_.n, K = sh_.K;
@@ -571,11 +570,11 @@ class LocalSearch {
     // partners are the AND of the masks of the directions k leaves uncovered, taken from
     // the most constrained direction on (usually empty after a few words of work).
     const int kw = (K + 63) / 64;
-    auto& req = lw_.branch;  // required directions, most constrained first
+    auto& req = lw_.required;  // most constrained first
     req.clear();
-    auto& masks = lw_.bits;
+    auto& masks = lw_.masks;
     masks.assign(static_cast<std::size_t>(D) * kw, 0);
-    auto& counts = lw_.order;
+    auto& counts = lw_.cover_count;
     counts.assign(static_cast<std::size_t>(D), 0);
     for (int d = 0; d < D; ++d) {
       if (fixed_h(d) > t) continue;  // the fixed contacts cover it
@@ -593,7 +592,7 @@ class LocalSearch {
       const int cx = counts[static_cast<std::size_t>(x)], cy = counts[static_cast<std::size_t>(y)];
       return cx != cy ? cx < cy : x < y;
     });
-    auto& cmask = lw_.unc_all;  // the candidates
+    auto& cmask = lw_.cand_mask;
     cmask.assign(static_cast<std::size_t>(kw), 0);
     for (int k : cand) cmask[static_cast<std::size_t>(k >> 6)] |= 1ULL << (k & 63);
     const int cur_i = cur_[static_cast<std::size_t>(i)], cur_j = cur_[static_cast<std::size_t>(j)];
@@ -660,16 +659,8 @@ class LocalSearch {
           heap.push_back(LocalWorkspace::Candidate{b, 0.0, k, k2, seen});
         }
     }
-    // Unordered pairs may appear twice (once from each end): keep one, moving contact i to
-    // the smaller sample.
-    for (auto& c : heap)
-      if (c.k > c.k2) std::swap(c.k, c.k2);
-    std::sort(heap.begin(), heap.end(), [](const LocalWorkspace::Candidate& x, const LocalWorkspace::Candidate& y) {
-      return x.k != y.k ? x.k < y.k : x.k2 < y.k2;
-    });
-    heap.erase(std::unique(heap.begin(), heap.end(), [](const LocalWorkspace::Candidate& x, const LocalWorkspace::Candidate& y) {
-                 return x.k == y.k && x.k2 == y.k2;
-               }), heap.end());
+    // Each pair is listed once, with k < k2 (contact i takes the smaller sample); the heap's
+    // order is total, so the order they were listed in does not matter.
     return run_candidates(i, j, start);
   }
 
