@@ -6,6 +6,7 @@
 #include "hull_workspace.hpp"
 
 #include <cmath>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -29,6 +30,13 @@ struct Input {
   const double* col(int i) const { return data + std::ptrdiff_t(i) * stride; }
 };
 
+/// A number for a message, in %g style (std::to_string prints 1e-9 as "0.000000").
+std::string format_g(double x) {
+  std::ostringstream s;
+  s << x;
+  return s.str();
+}
+
 void check_input(const Eigen::Ref<const Eigen::MatrixXd>& points, const HullOptions& options) {
   const auto d = points.rows(), n = points.cols();
   if (d < 2 || d > hull_detail::kMaxHullDim)
@@ -38,7 +46,7 @@ void check_input(const Eigen::Ref<const Eigen::MatrixXd>& points, const HullOpti
     throw std::invalid_argument("convex_hull: no points (points is " + std::to_string(d) + " x 0)");
   if (!(options.relative_tolerance >= 0.0) || !std::isfinite(options.relative_tolerance))
     throw std::invalid_argument("convex_hull: relative_tolerance must be finite and >= 0, got " +
-                                std::to_string(options.relative_tolerance));
+                                format_g(options.relative_tolerance));
   for (Eigen::Index j = 0; j < n; ++j)
     for (Eigen::Index i = 0; i < d; ++i)
       if (!std::isfinite(points(i, j)))
@@ -410,7 +418,7 @@ void convex_hull(const Eigen::Ref<const Eigen::MatrixXd>& points, const HullOpti
     if (tol >= cap)
       throw std::runtime_error(
           "convex_hull: the points are too close to degenerate to be hulled reliably (a point "
-          "stayed outside the hull with tolerances up to " + std::to_string(cap) +
+          "stayed outside the hull with tolerances up to " + format_g(cap) +
           "); merge near-duplicate points or pass a larger relative_tolerance");
     tol = std::min(cap, std::max(10.0 * tol, 1e-12 * scale));
     ws.impl().coplanar_limit *= 10.0;

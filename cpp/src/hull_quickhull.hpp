@@ -488,13 +488,8 @@ class QuickHull {
       // coplanarity, -1e-17), and e itself only when it passes (rare).
       const bool noise = !w_.excluded.empty() && std::abs(df) + std::abs(dg) < 64.0 * rounding_;
       const bool maybe = (df < 0.0) & (std::abs(dg) * (fold_limit_ - err(f)) < -df * (diameter_ + fold_limit_));
-      if ((maybe || noise) && f != w_.vis_list[0] && (flags(f) & kExcluded) == 0 &&
-          (noise || normal(nf).dot(pt(verts(f)[k])) - offset(nf) > fold_limit_)) {
-        flags_mut(f) |= kExcluded;
-        w_.excluded.push_back(f);
-        folded_ = true;
-        risky_ = true;
-      }
+      if ((maybe || noise) && (noise || normal(nf).dot(pt(verts(f)[k])) - offset(nf) > fold_limit_))
+        keep_out(f);
       // An inverted cone facet: "f with v_k replaced by p" has f's orientation only if p and
       // v_k are on the same side of the hyperplane through the ridge and the interior point.
       // A visible-as-coplanar f (df < 0) with p just below both f and g but beyond the ridge,
@@ -518,11 +513,17 @@ class QuickHull {
     if (orientation(nf) > 0.0) return;
     inverted_ = true;
     risky_ = true;
-    if (f != w_.vis_list[0] && (flags(f) & kExcluded) == 0) {
-      flags_mut(f) |= kExcluded;
-      w_.excluded.push_back(f);
-      folded_ = true;
-    }
+    keep_out(f);
+  }
+
+  /// Keeps visible facet f out of the visible set when this step is done again (folded_):
+  /// not the first visible facet (p is above it), and not one already kept out.
+  void keep_out(int f) {
+    if (f == w_.vis_list[0] || (flags(f) & kExcluded) != 0) return;
+    flags_mut(f) |= kExcluded;
+    w_.excluded.push_back(f);
+    folded_ = true;
+    risky_ = true;
   }
 
   /// 3. Joins the new facets across their ridges through p. A ridge of new facet nf is nf

@@ -440,6 +440,9 @@ TEST(Hull, ErrorsNameTheProblem) {
   HullOptions bad;
   bad.relative_tolerance = -1.0;
   EXPECT_NE(message(MatrixXd::Random(3, 10), bad).find("relative_tolerance"), std::string::npos);
+  bad.relative_tolerance = -1e-9;  // the value itself, not std::to_string's "-0.000000"
+  EXPECT_NE(message(MatrixXd::Random(3, 10), bad).find("got -1e-09"), std::string::npos)
+      << message(MatrixXd::Random(3, 10), bad);
 }
 
 TEST(Hull, NoAllocationAfterWarmUp) {
