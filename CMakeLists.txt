@@ -1,7 +1,7 @@
 cmake_minimum_required(VERSION 3.20)
 project(grasp_tool VERSION 0.1.0 LANGUAGES CXX)
 
-# Non-boolean settings are cache strings, booleans are options (STYLE.md).
+# Non-boolean settings are cache strings, booleans are options.
 option(GRASP_TOOL_BUILD_TESTS "Build the C++ tests (needs GoogleTest and CGAL)" OFF)
 option(GRASP_TOOL_BUILD_BENCH "Build the benchmarks (needs libqhull_r and CGAL)" OFF)
 option(GRASP_TOOL_BUILD_PYTHON "Build the pybind11 extension grasp_tool._core" OFF)
@@ -19,7 +19,7 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(assimp REQUIRED)
 include(GNUInstallDirs)
 
-# The library: sources written out, one concept per file (DESIGN.md section 4).
+# The library: sources written out, one concept per file.
 add_library(grasp_tool STATIC
   cpp/src/hull.cpp
   cpp/src/hull_linalg.hpp

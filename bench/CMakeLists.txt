@@ -15,7 +15,7 @@ if(GRASP_TOOL_NATIVE)
 endif()
 set(_bench_build "${CMAKE_BUILD_TYPE}, ${_bench_flags}")
 target_compile_definitions(bench_hull PRIVATE
-  GRASP_TOOL_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared"
+  GRASP_TOOL_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
   "GRASP_BENCH_BUILD_FLAGS=\"${_bench_build}\"")
 foreach(_t bench_hull bench_reference_cgal)
   target_compile_options(${_t} PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra>)

@@ -2,7 +2,7 @@
 /// @file bench_common.hpp
 /// Helpers shared by the benchmarks in bench/: a binary STL reader, area-weighted surface
 /// samples with inward normals, grasp wrench space (GWS) point sets of synthetic and of random
-/// grasps (primitive wrenches by the library, DESIGN.md section 2), random 3-D clouds, medians,
+/// grasps (primitive wrenches by the library, docs/conventions.md), random 3-D clouds, medians,
 /// a machine description and the writer of marker blocks in docs/benchmarks.md.
 
 #include <grasp_tool/wrench_space.hpp>
@@ -76,7 +76,7 @@ inline TriangleMesh read_binary_stl(const std::string& path) {
 }
 
 /// An object ready for grasping: centre c (volume centroid of the closed surface; surface
-/// centroid if the enclosed volume vanishes), torque scale rho = max_k |v_k - c| (DESIGN.md),
+/// centroid if the enclosed volume vanishes), torque scale rho = max_k |v_k - c| (docs/conventions.md),
 /// and per-triangle areas and inward unit normals (the outward normal of a consistently
 /// oriented surface, negated; the orientation is taken from the sign of the enclosed volume).
 struct GraspObject {
@@ -147,7 +147,7 @@ inline SurfaceSample sample_surface(const GraspObject& obj, int count, std::mt19
 }
 
 /// Primitive wrenches of n contacts with unit normal forces, by the library's
-/// grasp_tool::primitive_wrenches (DESIGN.md conventions): 6 x (n m), column i*m + j = w_ij.
+/// grasp_tool::primitive_wrenches (docs/conventions.md): 6 x (n m), column i*m + j = w_ij.
 /// positions and normals are 3 x n.
 inline Eigen::MatrixXd gws_points(const Eigen::Matrix3Xd& positions, const Eigen::Matrix3Xd& normals,
                                   const Eigen::Vector3d& center, double rho, double mu, int edges) {

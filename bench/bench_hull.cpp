@@ -18,8 +18,8 @@
 #include "bench_common.hpp"
 #include "reference_hulls.hpp"
 
-#ifndef GRASP_TOOL_SHARED_DIR
-#define GRASP_TOOL_SHARED_DIR "../shared"
+#ifndef GRASP_TOOL_TEST_DATA_DIR
+#define GRASP_TOOL_TEST_DATA_DIR "tests/data"
 #endif
 #ifndef GRASP_BENCH_BUILD_FLAGS
 #define GRASP_BENCH_BUILD_FLAGS "build flags unknown"
@@ -31,7 +31,7 @@ struct Config {
   bool quick = false;
   bool check = false;
   std::string write_path;
-  std::string mesh = std::string(GRASP_TOOL_SHARED_DIR) + "/meshes/ycb/048_hammer.stl";
+  std::string mesh = std::string(GRASP_TOOL_TEST_DATA_DIR) + "/ycb/048_hammer.stl";
   int sets6 = 200;   // 6-D sets per size and source
   int reps = 3;      // runs per set and method; the fastest counts (filters other jobs' noise)
   unsigned long long seed = 20261213;

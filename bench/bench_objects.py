@@ -24,7 +24,7 @@ import trimesh
 import grasp_tool
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-YCB = ROOT.parent / "shared" / "meshes" / "ycb"
+YCB = ROOT / "tests" / "data" / "ycb"
 BEGIN, END = "<!-- bench_objects:begin -->", "<!-- bench_objects:end -->"
 K = 2000
 
@@ -65,7 +65,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
 
     stl = YCB / "048_hammer.stl"
-    obj = YCB / "048_hammer.obj"
+    obj = YCB / "044_flat_screwdriver.obj"
     cases = {
         "grasp_tool.load_object(stl), 2000 samples": lambda: grasp_tool.load_object(stl, samples=K),
         "trimesh.load(stl) + sample_surface(2000)": lambda: trimesh_load_sample(stl),

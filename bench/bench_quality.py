@@ -1,5 +1,5 @@
 """Grasp evaluation benchmark (issue 3): force closure + epsilon of random grasps per second
-on the shared YCB hammer, 3/4/5 contacts, m = 8, mu = 0.5, L1 GWS; our fast path through
+on the YCB hammer (tests/data/ycb), 3/4/5 contacts, m = 8, mu = 0.5, L1 GWS; our fast path through
 grasp_tool.evaluate_grasps with 1 and 2 threads, beside the scipy.spatial.ConvexHull
 reference of tests/py/test_quality.py measured in the same run.
 
@@ -26,7 +26,7 @@ import numpy as np
 import trimesh
 
 ROOT = Path(__file__).resolve().parents[1]
-SHARED = ROOT.parent / "shared"
+YCB = ROOT / "tests" / "data" / "ycb"
 sys.path.insert(0, str(ROOT / "tests" / "py"))
 import grasp_tool as gt  # noqa: E402
 from test_quality import ref_quality  # noqa: E402  (the independent scipy reference)
@@ -61,7 +61,7 @@ def main(argv=None):
     ap.add_argument("--write", type=Path, help="replace the bench_quality block of this file")
     args = ap.parse_args(argv)
 
-    mesh = trimesh.load(SHARED / "meshes" / "ycb" / "048_hammer.stl")
+    mesh = trimesh.load(YCB / "048_hammer.stl")
     points, faces = trimesh.sample.sample_surface(mesh, 4096, seed=1)
     normals = -mesh.face_normals[faces]
     normals /= np.linalg.norm(normals, axis=1, keepdims=True)

@@ -28,7 +28,7 @@ import numpy as np
 import grasp_tool as gt
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-YCB = ROOT.parent / "shared" / "meshes" / "ycb"
+YCB = ROOT / "tests" / "data" / "ycb"
 BEGIN, END = "<!-- bench_search:begin -->", "<!-- bench_search:end -->"
 BUILTINS = ["screwdriver", "hammer", "tweezers"]
 SCANS = ["043_phillips_screwdriver", "044_flat_screwdriver", "048_hammer"]

@@ -1,10 +1,11 @@
-"""Thread speed-up of evaluate_grasps and optimize on the shared YCB hammer (1 vs 2 threads, wall time).
+"""Thread speed-up of evaluate_grasps and optimize on the YCB hammer (tests/data/ycb) (1 vs 2 threads, wall time).
 
 Run from the repository root: .venv/bin/python bench/bench_speedup.py
 Measure on a quiet machine: the figures are wall-clock medians.
 """
 import time, statistics, numpy as np, grasp_tool as gt
-obj = gt.load_object("../shared/meshes/ycb/048_hammer.stl", samples=2000, seed=0)
+from pathlib import Path
+obj = gt.load_object(str(Path(__file__).resolve().parents[1] / "tests/data/ycb/048_hammer.stl"), samples=2000, seed=0)
 rng = np.random.default_rng(0)
 g = rng.integers(0, 2000, size=(100000, 3)).astype(np.int32)
 P, N = obj.samples.points, obj.samples.normals

@@ -1,4 +1,4 @@
-// Grasp matrix, hand Jacobians and the wrench/velocity ellipsoids (DESIGN.md section 2).
+// Grasp matrix, hand Jacobians and the wrench/velocity ellipsoids (docs/conventions.md).
 #include "grasp_tool/jacobians.hpp"
 
 #include "check.hpp"

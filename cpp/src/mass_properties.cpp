@@ -1,7 +1,7 @@
 // Mass properties of a uniform solid bounded by a triangle mesh: the exact volume integrals
 // of 1, x, x^2 and xy over the solid from signed tetrahedra, in the polynomial form of
 // D. Eberly, "Polyhedral Mass Properties (Revisited)", 2002. For an open surface: area
-// centroid and thin-shell inertia (DESIGN.md section 2).
+// centroid and thin-shell inertia (docs/conventions.md).
 #include "grasp_tool/mesh.hpp"
 
 #include <Eigen/Geometry>

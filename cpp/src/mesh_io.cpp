@@ -135,7 +135,7 @@ void check_ply_header(const std::string& path, std::uintmax_t size) {
 // assimp vertex (welding comes later).
 Mesh read_scene(const std::string& path, const std::string& ext) {
   Assimp::Importer importer;
-  // Keep the axes of the file (DESIGN.md: "axes as in the mesh file").
+  // Keep the axes of the file (docs/conventions.md: "axes as in the mesh file").
   importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
   // Only positions are needed: dropping the rest keeps assimp from doing work on them.
   importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS,

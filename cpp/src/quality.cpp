@@ -1,4 +1,4 @@
-// Force closure and quality measures (DESIGN.md section 2) with the fast path:
+// Force closure and quality measures (docs/conventions.md) with the fast path:
 //   rank (cheap Gram certificate)  ->  origin outside conv(force parts)?  ->  outside
 //   conv(torque parts)?  ->  outside conv(W) in 6-D?  (Wolfe min-norm-point certificates)
 //   ->  for the survivors, epsilon by a polytope expanded only towards its nearest facet

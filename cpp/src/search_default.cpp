@@ -8,7 +8,7 @@
 // local optima of the pair move share no contact with each other, so no move joins them).
 //
 // The best response is cheap because most candidates are decided without an evaluation
-// by a support-function bound (DESIGN.md section 6, branch and bound): a ball of radius
+// by a support-function bound (docs/conventions.md, branch and bound): a ball of radius
 // eps around the origin inside W means h_W(u) >= eps for every unit u, and
 // h_W(u) = max_i max_j u . w_ij (L1) or sum_i max_j u . w_ij (L-infinity). Each task keeps
 // a set of directions (the 12 coordinate axes, then the weakest-facet normals of grasps it

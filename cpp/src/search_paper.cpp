@@ -1,4 +1,4 @@
-// The paper's genetic algorithm exactly as DESIGN.md section 3 fixes it, kept as the
+// The paper's genetic algorithm exactly as docs/conventions.md fixes it, kept as the
 // baseline: random force-closure grasps fill a population (the GGL) of 6; each generation the
 // two best rows are the parents, two children are made by single-point crossover at a random
 // cut (each child its own cut; child 0 starts with parent 0's contacts, child 1 with parent

@@ -1,4 +1,4 @@
-// Contacts, friction cones, primitive wrenches and the const GraspProblem (DESIGN.md section 2).
+// Contacts, friction cones, primitive wrenches and the const GraspProblem (docs/conventions.md).
 #include "grasp_tool/wrench_space.hpp"
 
 #include "check.hpp"

@@ -280,7 +280,7 @@ def _mu_label(mu: float) -> str:
 
 
 def _jacobian(points, center, rho) -> dict:
-    """Grasp-matrix measures of the point-finger hand (DESIGN.md section 2)."""
+    """Grasp-matrix measures of the point-finger hand (docs/conventions.md)."""
     from . import ellipsoids
     from .results import number, vector
 
@@ -608,7 +608,7 @@ def evaluate(mesh, object_name, samples, scale, units, grasp_file, mu, grasp, ta
 
 
 def _value(grasp, q, target):
-    """DESIGN.md's value function: power Q_op / Q_opt, precision Q_opt / Q_op."""
+    """The value function of docs/conventions.md: power Q_op / Q_opt, precision Q_opt / Q_op."""
     if target is None:
         return None
     if grasp == "power":

@@ -1,7 +1,7 @@
 """Quick-start demo (``python -m grasp_tool.demo``): hulls of two built-in examples.
 
 A 6-D set shaped like a grasp wrench space (3 contacts on a sphere x 8 friction-cone edges,
-DESIGN.md section 2) and a 3-D point cloud, each with a short summary. A later issue
+docs/conventions.md) and a 3-D point cloud, each with a short summary. A later issue
 replaces this with ``grasp-tool optimize``.
 """
 from __future__ import annotations

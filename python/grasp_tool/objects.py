@@ -1,6 +1,6 @@
 """Objects: meshes loaded through assimp, mass properties, surface samples, built-ins.
 
-Frames (DESIGN.md section 2). Every array of a :class:`GraspObject` is in the *object frame*:
+Frames (docs/conventions.md). Every array of a :class:`GraspObject` is in the *object frame*:
 origin at the centre of mass of the solid (the area centroid of the surface when the mesh is
 not closed), axes as in the file, metres. So ``center_of_mass`` is ``[0, 0, 0]``, the torque
 arm of a contact at ``samples.points[k]`` is ``samples.points[k] - center_of_mass``, and

@@ -1,7 +1,7 @@
 """Grasp wrench spaces, force closure, quality measures, Jacobians and ellipsoids.
 
 Thin checked wrappers over the C++ core (``grasp_tool._core``). Conventions are those of
-DESIGN.md section 2: inward unit normals, positions in metres (object frame), wrenches
+docs/conventions.md: inward unit normals, positions in metres (object frame), wrenches
 ``[force; torque / torque_scale]`` in newtons. Arrays of points are ``(n, 3)`` here and
 ``3 x n`` in C++.
 """
@@ -175,7 +175,7 @@ def evaluate_grasps(points, normals, grasps, *, mu, torque_scale, cone_edges=8, 
 
 
 def grasp_matrix(points, center=(0.0, 0.0, 0.0), torque_scale=1.0):
-    """Grasp matrix G (6, 3n): blocks [I; [p_i - c]x / torque_scale] (DESIGN.md)."""
+    """Grasp matrix G (6, 3n): blocks [I; [p_i - c]x / torque_scale] (docs/conventions.md)."""
     p = _points("points", points)
     return _core.grasp_matrix(p.T, _vector("center", center, 3),
                               _positive("torque_scale", torque_scale))

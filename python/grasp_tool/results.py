@@ -19,7 +19,7 @@ import numpy as np
 
 SCHEMA_ID = "urn:grasp-tool:result-1"
 SCHEMA_VERSION = 1
-#: How each grasp type ranks its quality (DESIGN.md section 2).
+#: How each grasp type ranks its quality (docs/conventions.md).
 METRICS = {
     "power": {"metric": "epsilon", "better": "larger"},
     "precision": {"metric": "precision", "better": "smaller"},

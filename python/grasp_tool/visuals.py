@@ -2,7 +2,7 @@
 
 Every format is built from the same parts (:func:`scene_parts`): the object shaded grey, a red
 sphere per contact (as in the paper's figures), a semi-transparent friction cone per contact and
-an arrow per contact force. Conventions (DESIGN.md section 2): positions in the object frame,
+an arrow per contact force. Conventions (docs/conventions.md): positions in the object frame,
 normals point *into* the object, a contact force pushes into the object. A friction cone is drawn
 outside the object with its apex at the contact, around the outward normal: the set of directions
 a finger may push from. A force arrow ends at its contact and points along the force.

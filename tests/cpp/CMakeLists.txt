@@ -1,11 +1,15 @@
 find_package(GTest REQUIRED)
 
+# The test meshes ship with the repository (tests/data, see tests/data/ycb/README.md).
+set(GRASP_TOOL_TEST_DATA_DIR "${PROJECT_SOURCE_DIR}/tests/data" CACHE PATH
+    "Folder of the test and benchmark meshes")
+
 # One test executable per source topic (tests mirror the sources).
 function(grasp_tool_add_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE grasp_tool GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
-    GRASP_TOOL_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared")
+    GRASP_TOOL_TEST_DATA_DIR="${GRASP_TOOL_TEST_DATA_DIR}")
   add_test(NAME ${name} COMMAND ${name})
 endfunction()
 

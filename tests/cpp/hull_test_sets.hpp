@@ -74,7 +74,7 @@ inline MatrixXd with_duplicates(const MatrixXd& P, int copies, std::mt19937& rng
   return Q;
 }
 
-/// Primitive wrenches of `contacts` contacts x `edges` friction-cone edges (DESIGN.md
+/// Primitive wrenches of `contacts` contacts x `edges` friction-cone edges (docs/conventions.md
 /// section 2): contacts on the unit sphere with inward normals, rho = 1.
 inline MatrixXd grasp_wrenches(int contacts, int edges, double mu, std::mt19937& rng) {
   MatrixXd W(6, contacts * edges);

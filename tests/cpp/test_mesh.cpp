@@ -1,5 +1,5 @@
 // Mesh validation, loading and mass properties against closed forms (boxes, regular prisms)
-// and the shared YCB scans.
+// and the YCB test scans.
 #include "grasp_tool/mesh.hpp"
 
 #include <gtest/gtest.h>
@@ -18,7 +18,7 @@ using grasp_tool::testing::box;
 
 namespace {
 
-const std::string kShared = GRASP_TOOL_SHARED_DIR;
+const std::string kYcb = GRASP_TOOL_TEST_DATA_DIR "/ycb";
 constexpr double kPi = 3.14159265358979323846;
 
 // Regular n-gon prism of circumradius r, height h, axis z, base at z = 0.
@@ -259,8 +259,9 @@ TEST(Load, FileErrorsNameTheFile) {
 }
 
 TEST(Load, YcbStlAndObjAgree) {
-  for (const char* stem : {"043_phillips_screwdriver", "044_flat_screwdriver", "048_hammer"}) {
-    const std::string base = kShared + "/meshes/ycb/" + stem;
+  // The one textured OBJ kept in tests/data/ycb (with UV seams to weld).
+  for (const char* stem : {"044_flat_screwdriver"}) {
+    const std::string base = kYcb + "/" + stem;
     gt::LoadedMesh stl = gt::load_mesh(base + ".stl");
     gt::LoadedMesh obj = gt::load_mesh(base + ".obj");  // its textured.mtl is missing
     EXPECT_TRUE(stl.report.closed) << stem;
@@ -278,7 +279,7 @@ TEST(Load, YcbStlAndObjAgree) {
 }
 
 TEST(Load, IsolatedAndInProcessReadersAgree) {
-  const std::string p = kShared + "/meshes/ycb/044_flat_screwdriver.obj";
+  const std::string p = kYcb + "/044_flat_screwdriver.obj";
   gt::LoadOptions in_process;
   in_process.isolate = false;
   const gt::LoadedMesh a = gt::load_mesh(p);
@@ -296,7 +297,7 @@ TEST(Load, IsolatedAndInProcessReadersAgree) {
 }
 
 TEST(Load, UnitsScaleTheMesh) {
-  const std::string p = kShared + "/meshes/ycb/048_hammer.stl";
+  const std::string p = kYcb + "/048_hammer.stl";
   gt::LoadedMesh m = gt::load_mesh(p);
   gt::LoadedMesh mm = gt::load_mesh(p, {0.0, "mm"});
   EXPECT_DOUBLE_EQ(mm.scale, 0.001);

@@ -1,5 +1,5 @@
 // Force closure and quality measures: hand-derived cases, the fast path against the full
-// hull on the shared YCB hammer, thread independence, and no allocation after warm-up.
+// hull on the YCB test hammer, thread independence, and no allocation after warm-up.
 #include <gtest/gtest.h>
 
 #include "grasp_tool/quality.hpp"
@@ -91,9 +91,9 @@ Sample sample_stl(const std::string& path, int count, unsigned seed) {
   return s;
 }
 
-const std::string kShared = GRASP_TOOL_SHARED_DIR;
+const std::string kYcb = GRASP_TOOL_TEST_DATA_DIR "/ycb";
 const Sample& hammer() {
-  static const Sample s = sample_stl(kShared + "/meshes/ycb/048_hammer.stl", 2000, 7);
+  static const Sample s = sample_stl(kYcb + "/048_hammer.stl", 2000, 7);
   return s;
 }
 

@@ -12,8 +12,7 @@ from click.testing import CliRunner
 import grasp_tool
 from grasp_tool import cli
 
-SHARED = Path(__file__).resolve().parents[2].parent / "shared"
-YCB = SHARED / "meshes" / "ycb"
+from conftest import YCB
 SCRIPT = Path(sys.executable).with_name("grasp-tool")
 
 
@@ -285,7 +284,7 @@ def test_optimize_text_table(tmp_path):
 
 @needs_search
 def test_no_force_closure_exits_3(tmp_path):
-    # With mu = 0 no grasp of 6 or fewer contacts is force closure (DESIGN.md, issue 3).
+    # With mu = 0 no grasp of 6 or fewer contacts is force closure (docs/conventions.md, issue 3).
     out = tmp_path / "out"
     result = invoke(["optimize", "--object", "screwdriver", "--mu", "0", "--out", str(out), *FAST])
     assert result.exit_code == 3, result.output
@@ -361,7 +360,7 @@ def test_evaluate_a_grasp_file_with_measured_forces(json_run, tmp_path):
     q = grasp_tool.grasp_quality([c["position"] for c in contacts], normals, mu=0.5,
                                  forces=[2.0] * len(contacts), torque_scale=obj.radius, center=obj.center_of_mass)
     assert doc["measures"]["epsilon"] == float(q.epsilon)
-    # Twice the planning force: the wrench space scales by 2, and so does epsilon (DESIGN.md).
+    # Twice the planning force: the wrench space scales by 2, and so does epsilon (docs/conventions.md).
     assert doc["value"] == pytest.approx(2.0, rel=1e-6)
     # Normals omitted: taken from the mesh, still force closure.
     for c in contacts:

@@ -14,8 +14,7 @@ import trimesh
 import grasp_tool
 from grasp_tool import MeshError, load_object
 
-SHARED = pathlib.Path(__file__).resolve().parents[2].parent / "shared"
-YCB = SHARED / "meshes" / "ycb"
+from conftest import YCB
 STEMS = ["043_phillips_screwdriver", "044_flat_screwdriver", "048_hammer"]
 
 
@@ -45,8 +44,8 @@ def test_mass_properties_match_trimesh(stem):
     assert obj.warnings == ()
 
 
-@pytest.mark.parametrize("stem", STEMS)
-def test_stl_and_obj_give_the_same_closed_object(stem):
+def test_stl_and_obj_give_the_same_closed_object():
+    stem = "044_flat_screwdriver"  # the one textured OBJ kept in tests/data/ycb
     stl = load_object(YCB / f"{stem}.stl", samples=0)
     obj = load_object(YCB / f"{stem}.obj", samples=0)  # its textured.mtl is missing
     assert stl.is_closed and obj.is_closed
@@ -392,8 +391,9 @@ def test_concurrent_loads_from_threads():
     # must be the same as sequential ones.
     from concurrent.futures import ThreadPoolExecutor
 
-    paths = [YCB / f"{stem}.obj" for stem in STEMS] * 2
-    ref = {p: load_object(p, samples=50).samples.points for p in paths[:3]}
+    # The textured OBJ (assimp's OBJ importer, a missing material library) and the STLs.
+    paths = [YCB / "044_flat_screwdriver.obj"] + [YCB / f"{stem}.stl" for stem in STEMS] * 2
+    ref = {p: load_object(p, samples=50).samples.points for p in set(paths)}
     with ThreadPoolExecutor(max_workers=4) as pool:
         got = list(pool.map(lambda p: (p, load_object(p, samples=50)), paths))
     for p, obj in got:

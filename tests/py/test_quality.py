@@ -1,5 +1,5 @@
-"""Force closure and quality against an independent reference written here from DESIGN.md
-section 2 on scipy.spatial.ConvexHull (qhull), on the three shared YCB meshes sampled with
+"""Force closure and quality against an independent reference written here from docs/conventions.md
+section 2 on scipy.spatial.ConvexHull (qhull), on the three YCB test meshes sampled with
 trimesh (inward normals = -face normals)."""
 from pathlib import Path
 
@@ -10,12 +10,12 @@ import trimesh
 
 import grasp_tool as gt
 
-SHARED = Path(__file__).resolve().parents[2].parent / "shared"
+from conftest import YCB
 MESHES = ["048_hammer", "043_phillips_screwdriver", "044_flat_screwdriver"]
-REL_TOL = 1e-9  # DESIGN.md: b > tol with tol relative to the largest wrench norm
+REL_TOL = 1e-9  # docs/conventions.md: b > tol with tol relative to the largest wrench norm
 
 
-# ---- the reference: DESIGN.md section 2 in numpy + scipy -----------------------------------
+# ---- the reference: docs/conventions.md in numpy + scipy -----------------------------------
 
 def ref_tangent_basis(n):
     axis = int(np.argmin(np.abs(n)))  # argmin returns the lowest index on ties
@@ -67,7 +67,7 @@ def ref_quality(points, normals, mu, m, rho, center, gws):
 
 @pytest.fixture(scope="module", params=MESHES)
 def sample(request):
-    mesh = trimesh.load(SHARED / "meshes" / "ycb" / f"{request.param}.stl")
+    mesh = trimesh.load(YCB / f"{request.param}.stl")
     points, faces = trimesh.sample.sample_surface(mesh, 1500, seed=3)
     normals = -mesh.face_normals[faces]
     # trimesh keeps the STL's float32 normals (unit to ~1e-8); make them unit to 1e-16 so that

@@ -11,8 +11,7 @@ import trimesh
 
 from grasp_tool import load_object
 
-SHARED = pathlib.Path(__file__).resolve().parents[2].parent / "shared"
-YCB = SHARED / "meshes" / "ycb"
+from conftest import YCB
 
 
 def reference_mesh(obj, source):

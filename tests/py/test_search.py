@@ -9,8 +9,8 @@ import pytest
 import grasp_tool as gt
 from grasp_tool.search import Constraints
 
-SHARED = Path(__file__).resolve().parents[2].parent / "shared"
-HAMMER = SHARED / "meshes" / "ycb" / "048_hammer.stl"
+from conftest import YCB
+HAMMER = YCB / "048_hammer.stl"
 
 
 @pytest.fixture(scope="module")

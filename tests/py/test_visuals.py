@@ -1,6 +1,6 @@
 """Target-grasp visuals: headless PNGs, the GLB scene, the offline HTML viewer and report.html.
 
-Contacts are picked on a shared YCB scan with trimesh (its own sampler and face normals), so these
+Contacts are picked on a YCB test scan with trimesh (its own sampler and face normals), so these
 tests need nothing from the search.
 """
 import base64
@@ -17,14 +17,14 @@ from PIL import Image
 from grasp_tool import results as R
 from grasp_tool import visuals as V
 
-SHARED = Path(__file__).resolve().parents[2].parent / "shared"
+from conftest import YCB
 URL = re.compile(r"https?://", re.IGNORECASE)
 SIZE = (320, 240)
 
 
 @pytest.fixture(scope="module")
 def scene():
-    mesh = trimesh.load(SHARED / "meshes/ycb/043_phillips_screwdriver.stl")
+    mesh = trimesh.load(YCB / "043_phillips_screwdriver.stl")
     c = mesh.center_mass
     points, faces = trimesh.sample.sample_surface(mesh, 3, seed=7)
     return V.GraspScene(mesh.vertices - c, mesh.faces, points - c, -mesh.face_normals[faces],

@@ -1,4 +1,4 @@
-"""Primitive wrenches against numpy (DESIGN.md formulas), argument checking, batch behaviour."""
+"""Primitive wrenches against numpy (docs/conventions.md formulas), argument checking, batch behaviour."""
 import numpy as np
 import pytest
 

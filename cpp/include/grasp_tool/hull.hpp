@@ -2,7 +2,7 @@
 /// @file hull.hpp
 /// d-dimensional convex hull by QuickHull (Barber, Dobkin, Huhdanpaa 1996), d = 2..8.
 ///
-/// Conventions (DESIGN.md section 2): a facet is `a . x = b` with unit outward normal `a`,
+/// Conventions (docs/conventions.md): a facet is `a . x = b` with unit outward normal `a`,
 /// so `a . x <= b + tolerance` holds for every input point. Facets are simplicial: `d`
 /// vertex indices each, oriented consistently. Degenerate input (rank < d) is not an
 /// error: the result reports the rank, has zero facets and gives an orthonormal basis of

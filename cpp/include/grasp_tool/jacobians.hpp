@@ -1,7 +1,7 @@
 #pragma once
 /// @file jacobians.hpp
 /// Grasp matrix, hand Jacobians, the hand-object Jacobian H = G J_h^{-T} and the wrench and
-/// velocity ellipsoids of DESIGN.md section 2.
+/// velocity ellipsoids of docs/conventions.md.
 ///
 /// Units: positions in metres; G maps contact forces (N) to wrenches [N; N m / rho], so its
 /// torque rows are divided by the torque scale rho (m) and every entry is dimensionless.

@@ -3,7 +3,7 @@
 /// Triangle meshes of grasped objects: loading (assimp), validation, units, mass properties,
 /// and the assembled object a grasp search works on.
 ///
-/// Frames (DESIGN.md section 2). `load_mesh()` and `validate_mesh()` keep the coordinates of
+/// Frames (docs/conventions.md). `load_mesh()` and `validate_mesh()` keep the coordinates of
 /// the file, scaled to metres ("file frame"). `mass_properties()` reports the centre of mass in
 /// the frame of the mesh it is given. `make_object()` translates everything into the *object
 /// frame*, whose origin is the centre of mass (the area centroid for an open mesh) and whose
@@ -120,11 +120,11 @@ struct MassProperties {
 /// Exact integrals over the solid (signed tetrahedra from the origin, Eberly's polynomial
 /// form, evaluated relative to the bounding-box centre for accuracy). For `closed == false`
 /// the centre is the area centroid of the surface and the inertia is that of a thin shell of
-/// the same mass (DESIGN.md section 2); the caller warns. Throws std::invalid_argument when
+/// the same mass (docs/conventions.md); the caller warns. Throws std::invalid_argument when
 /// both density and mass are given, or one is not finite and > 0, or (closed) the volume is 0.
 MassProperties mass_properties(const Mesh& mesh, bool closed, const MassOptions& options = {});
 
-/// max_k |V_k - c| over the vertices: the default torque scale rho (DESIGN.md section 2).
+/// max_k |V_k - c| over the vertices: the default torque scale rho (docs/conventions.md).
 double object_radius(const Eigen::Matrix3Xd& V, const Eigen::Vector3d& c);
 
 /// Points on the surface with inward unit normals (sampling.hpp fills it).

@@ -1,6 +1,6 @@
 #pragma once
 /// @file quality.hpp
-/// Force closure (conditions 1 and 2) and the quality measures of DESIGN.md section 2:
+/// Force closure (conditions 1 and 2) and the quality measures of docs/conventions.md:
 /// power quality epsilon, precision quality, hull volume, rank, weakest direction; the fast
 /// path that decides most grasps without a full hull; batch evaluation with OpenMP; the
 /// value function of an operator's grasp.
@@ -177,7 +177,7 @@ enum class QualityType {
   Precision,  ///< max vertex norm, smaller is better
 };
 
-/// Value function of an operator's grasp against the optimum (DESIGN.md):
+/// Value function of an operator's grasp against the optimum (docs/conventions.md):
 /// power `q_operator / q_optimum`, precision `q_optimum / q_operator`; 1 matches the
 /// optimum, > 1 beats it. Returns 0 when the operator's grasp does not qualify
 /// (power: q_operator <= 0; precision: q_operator not finite or <= 0).

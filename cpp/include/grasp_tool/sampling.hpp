@@ -1,6 +1,6 @@
 #pragma once
 /// @file sampling.hpp
-/// Surface samples with inward unit normals (DESIGN.md section 2: the set S of candidate
+/// Surface samples with inward unit normals (docs/conventions.md: the set S of candidate
 /// contacts). Deterministic for a seed: sample k depends only on (seed, k), never on the
 /// number of threads.
 

@@ -1,6 +1,6 @@
 #pragma once
 /// @file search.hpp
-/// Optimal grasp search over a surface sample (DESIGN.md section 3, the paper's section 3.1):
+/// Optimal grasp search over a surface sample (docs/conventions.md, the paper's section 3.1):
 /// the Grasp Generation List (GGL), the paper's genetic algorithm (`SearchStrategy::Paper`)
 /// and the default strategy (`SearchStrategy::Default`, a parallel multi-start search with
 /// exact best-response moves pruned by support-function bounds, then for 3-contact power
@@ -34,7 +34,7 @@
 
 namespace grasp_tool {
 
-/// What "best" means (DESIGN.md section 2).
+/// What "best" means (docs/conventions.md).
 enum class GraspType {
   Power,      ///< maximise epsilon among qualifying grasps
   Precision,  ///< minimise the precision measure (max |w| over W) among qualifying grasps
@@ -42,7 +42,7 @@ enum class GraspType {
 
 /// Search strategy.
 enum class SearchStrategy {
-  Paper,    ///< the published GA (DESIGN.md section 3), sequential, reproducible per seed
+  Paper,    ///< the published GA (docs/conventions.md), sequential, reproducible per seed
   Default,  ///< parallel multi-start best-response search (docs/search.md)
 };
 
@@ -181,7 +181,7 @@ struct SearchOptions {
   /// Rows kept in the returned GGL; 0: paper = population, default = 64.
   int ggl_size = 0;
 
-  // The paper's GA (DESIGN.md section 3).
+  // The paper's GA (docs/conventions.md).
   int population = 6;
   int generations = 40;
   double mutation_probability = 0.1;

@@ -1,10 +1,10 @@
 #pragma once
 /// @file wrench_space.hpp
 /// Contacts, linearised friction cones, primitive wrenches and the grasp wrench space (GWS)
-/// of DESIGN.md section 2, and the const problem description a grasp search shares between
+/// of docs/conventions.md, and the const problem description a grasp search shares between
 /// threads (GraspProblem, the pinocchio "Model").
 ///
-/// Conventions (binding, DESIGN.md section 2):
+/// Conventions (binding, docs/conventions.md):
 /// - SI units: positions in metres, forces in newtons; torques are divided by the torque
 ///   scale `rho` (metres), so every wrench coordinate is in newtons.
 /// - Normals are **inward** unit normals (pointing into the object).
@@ -39,7 +39,7 @@ struct WrenchSpaceOptions {
   int cone_edges = 8;
   /// Normal force F_i used when planning (N), > 0.
   double f_max = 1.0;
-  /// Torque scale rho (m), > 0. DESIGN.md's default is the object radius
+  /// Torque scale rho (m), > 0. The default of docs/conventions.md is the object radius
   /// max_k |v_k - c| over mesh vertices (see object_radius()); it has no sensible
   /// object-independent default, so 0 here means "not set" and is rejected.
   double torque_scale = 0.0;
@@ -61,7 +61,7 @@ struct WrenchSpaceOptions {
 /// Checks the options; throws std::invalid_argument naming the field, expected and got.
 void validate(const WrenchSpaceOptions& options);
 
-/// Tangent basis of an inward unit normal (DESIGN.md convention).
+/// Tangent basis of an inward unit normal (docs/conventions.md).
 /// @param n   unit normal (3), not checked here.
 /// @param t1  output, unit, orthogonal to n.
 /// @param t2  output, n x t1.
@@ -97,7 +97,7 @@ void primitive_wrenches(const Eigen::Ref<const Eigen::Matrix3Xd>& positions,
 void minkowski_sum_wrenches(const Eigen::Ref<const WrenchMatrix>& primitive, int n,
                             WrenchMatrix& out);
 
-/// Object radius max_k |v_k - c|, DESIGN.md's default torque scale.
+/// Object radius max_k |v_k - c|, the default torque scale (docs/conventions.md).
 /// @param vertices  3 x V mesh vertices (m).
 /// @param center    c (m).
 double object_radius(const Eigen::Ref<const Eigen::Matrix3Xd>& vertices,
