@@ -59,8 +59,9 @@ py::dict to_dict(const GraspObject& o) {
 }
 
 ObjectOptions object_options(int samples, std::uint64_t seed, double density, double mass,
-                             bool even) {
+                             bool even, int threads) {
   ObjectOptions o;
+  o.threads = threads;
   o.samples = samples;
   o.seed = seed;
   o.mass.density = density;
@@ -76,28 +77,32 @@ void bind_mesh(py::module_& m) {
 
   m.def(
       "_load_object_file",
-      [](const std::string& path, double scale, const std::string& units, int samples,
-         std::uint64_t seed, double density, double mass, bool even, const std::string& name) {
+      [](const std::string& path, std::optional<double> scale, const std::string& units, int samples,
+         std::uint64_t seed, double density, double mass, bool even, const std::string& name,
+         int threads) {
         GraspObject o;
         {
           py::gil_scoped_release nogil;
-          LoadedMesh lm = load_mesh(path, LoadOptions{scale, units});
+          // Checked here too: an explicit scale 0 is an error (LoadOptions' 0 is "not given").
+          resolve_units(scale, units, path);
+          LoadedMesh lm = load_mesh(path, LoadOptions{scale.value_or(0.0), units});
           o = make_object(std::move(lm.mesh), std::move(lm.report), name,
-                          object_options(samples, seed, density, mass, even));
+                          object_options(samples, seed, density, mass, even, threads));
           o.scale = lm.scale;
           o.units = lm.units;
         }
         return to_dict(o);
       },
       py::arg("path"), py::arg("scale"), py::arg("units"), py::arg("samples"), py::arg("seed"),
-      py::arg("density"), py::arg("mass"), py::arg("even"), py::arg("name"));
+      py::arg("density"), py::arg("mass"), py::arg("even"), py::arg("name"), py::arg("threads") = 0);
 
   m.def(
       "_object_from_arrays",
       [](py::array_t<double, py::array::c_style | py::array::forcecast> vertices,
-         py::array_t<long long, py::array::c_style | py::array::forcecast> faces, double scale,
+         py::array_t<long long, py::array::c_style | py::array::forcecast> faces,
+         std::optional<double> scale,
          const std::string& units, int samples, std::uint64_t seed, double density,
-         double mass, bool even, const std::string& name) {
+         double mass, bool even, const std::string& name, int threads) {
         if (vertices.ndim() != 2 || vertices.shape(1) != 3)
           throw std::invalid_argument(name + ": vertices must be an (n, 3) array");
         if (faces.ndim() != 2 || faces.shape(1) != 3)
@@ -115,47 +120,36 @@ void bind_mesh(py::module_& m) {
         GraspObject o;
         {
           py::gil_scoped_release nogil;
-          double s = 1.0;
-          std::string u = "m";
-          if (scale != 0.0 && !units.empty())
-            throw std::invalid_argument(name + ": give scale or units, not both");
-          if (!units.empty()) {
-            s = unit_scale(units);
-            u = units;
-          } else if (scale != 0.0) {
-            if (!(scale > 0.0) || !std::isfinite(scale))
-              throw std::invalid_argument(name + ": scale must be finite and > 0");
-            s = scale;
-            u = "";
-          }
+          const UnitScale unit = resolve_units(scale, units, name);
+          const double s = unit.scale;
           if (!mesh.V.allFinite()) throw MeshError(name + ": a vertex has a non-finite coordinate");
           mesh.V *= s;
           MeshReport report = validate_mesh(mesh, name);
           check_size(mesh, s, report.warnings);
           o = make_object(std::move(mesh), std::move(report), name,
-                          object_options(samples, seed, density, mass, even));
+                          object_options(samples, seed, density, mass, even, threads));
           o.scale = s;
-          o.units = u;
+          o.units = unit.units;
         }
         return to_dict(o);
       },
       py::arg("vertices"), py::arg("faces"), py::arg("scale"), py::arg("units"),
       py::arg("samples"), py::arg("seed"), py::arg("density"), py::arg("mass"), py::arg("even"),
-      py::arg("name"));
+      py::arg("name"), py::arg("threads") = 0);
 
   m.def(
       "_builtin_object",
       [](const std::string& name, int samples, std::uint64_t seed, double density, double mass,
-         bool even) {
+         bool even, int threads) {
         GraspObject o;
         {
           py::gil_scoped_release nogil;
-          o = builtin_object(name, object_options(samples, seed, density, mass, even));
+          o = builtin_object(name, object_options(samples, seed, density, mass, even, threads));
         }
         return to_dict(o);
       },
       py::arg("name"), py::arg("samples"), py::arg("seed"), py::arg("density"), py::arg("mass"),
-      py::arg("even"));
+      py::arg("even"), py::arg("threads") = 0);
 
   m.def("_builtin_objects", [] {
     py::list out;

@@ -84,7 +84,7 @@ py::dict run_search(const GraspProblem& problem, int contacts, GraspType type,
   SearchResult r;
   {
     py::gil_scoped_release release;
-    sp.emplace(problem, contacts, type, c, neighbors);
+    sp.emplace(problem, contacts, type, c, neighbors, threads);
     r = optimize_grasp(*sp, o, cb);
   }
   if (error->has_value()) {

@@ -17,6 +17,13 @@ template <class Got>
   throw std::invalid_argument(s.str());
 }
 
+/// A number for a message, in %g style (std::to_string prints 1e-9 as "0.000000").
+inline std::string format_g(double x) {
+  std::ostringstream s;
+  s << x;
+  return s.str();
+}
+
 inline std::string nan_at(Eigen::Index column) {
   return "a NaN or Inf at column " + std::to_string(column);
 }

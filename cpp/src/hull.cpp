@@ -2,6 +2,7 @@
 // the extreme-vertex filter, rank-deficient input, and the result.
 #include "grasp_tool/hull.hpp"
 
+#include "check.hpp"
 #include "hull_quickhull.hpp"
 #include "hull_workspace.hpp"
 
@@ -21,6 +22,7 @@ namespace {
 
 using hull_detail::QuickHull;
 using Impl = HullWorkspace::Impl;
+using detail::format_g;
 
 struct Input {
   const double* data;
@@ -29,13 +31,6 @@ struct Input {
   int n;
   const double* col(int i) const { return data + std::ptrdiff_t(i) * stride; }
 };
-
-/// A number for a message, in %g style (std::to_string prints 1e-9 as "0.000000").
-std::string format_g(double x) {
-  std::ostringstream s;
-  s << x;
-  return s.str();
-}
 
 void check_input(const Eigen::Ref<const Eigen::MatrixXd>& points, const HullOptions& options) {
   const auto d = points.rows(), n = points.cols();

@@ -4,6 +4,8 @@
 // centroid and thin-shell inertia (docs/conventions.md).
 #include "grasp_tool/mesh.hpp"
 
+#include "check.hpp"
+
 #include <Eigen/Geometry>
 
 #include <cmath>
@@ -38,13 +40,13 @@ double resolve_density(const MassOptions& o, double volume) {
   if (o.density != 0.0) {
     if (bad(o.density))
       throw std::invalid_argument("mass_properties: density must be finite and > 0 kg/m^3, got " +
-                                  std::to_string(o.density));
+                                  detail::format_g(o.density));
     return o.density;
   }
   if (o.mass != 0.0) {
     if (bad(o.mass))
       throw std::invalid_argument("mass_properties: mass must be finite and > 0 kg, got " +
-                                  std::to_string(o.mass));
+                                  detail::format_g(o.mass));
     return volume > 0.0 ? o.mass / volume : 0.0;
   }
   return MassOptions::default_density;
@@ -102,7 +104,7 @@ MassProperties mass_properties(const Mesh& mesh, bool closed, const MassOptions&
   const double volume = closed ? in[0] : std::abs(in[0]);
   if (closed && !(volume > 0.0))
     throw std::invalid_argument("mass_properties: the closed surface encloses no volume (" +
-                                std::to_string(volume) + " m^3)");
+                                detail::format_g(volume) + " m^3)");
   mp.volume = volume;
   mp.density = resolve_density(options, volume);
   mp.mass = options.mass != 0.0 ? options.mass : mp.density * volume;

@@ -37,6 +37,24 @@ double unit_scale(const std::string& unit) {
                               "': expected one of 'm', 'cm', 'mm', 'in', 'um', 'ft'");
 }
 
+UnitScale resolve_units(std::optional<double> scale, const std::string& units,
+                        const std::string& what) {
+  UnitScale r;
+  if (scale && !units.empty())
+    throw std::invalid_argument(what + ": give scale or units, not both (got scale " +
+                                fmt(*scale) + " and units '" + units + "')");
+  if (!units.empty()) {
+    r.scale = unit_scale(units);
+    r.units = units;
+  } else if (scale) {
+    if (!(*scale > 0.0) || !std::isfinite(*scale))
+      throw std::invalid_argument(what + ": scale must be finite and > 0, got " + fmt(*scale));
+    r.scale = *scale;
+    r.units = "";
+  }
+  return r;
+}
+
 void check_size(const Mesh& mesh, double scale, std::vector<std::string>& warnings) {
   Eigen::AlignedBox3d box;
   for (Eigen::Index v = 0; v < mesh.V.cols(); ++v) box.extend(mesh.V.col(v));
@@ -108,6 +126,7 @@ GraspObject make_object(Mesh mesh, MeshReport report, const std::string& name,
   so.count = options.samples;
   so.seed = options.seed;
   so.method = options.even ? SampleMethod::even : SampleMethod::random;
+  so.threads = options.threads;
   o.samples = sample_surface(mesh, so);
   o.mesh = std::move(mesh);
   o.report = std::move(report);

@@ -314,20 +314,10 @@ Mesh read_isolated(const std::string& path, const std::string& ext, double timeo
 
 LoadedMesh load_mesh(const std::string& path, const LoadOptions& options) {
   LoadedMesh result;
-  if (options.scale != 0.0 && !options.units.empty())
-    throw std::invalid_argument("load_mesh: give scale or units, not both (got scale " +
-                                std::to_string(options.scale) + " and units '" +
-                                options.units + "')");
-  if (!options.units.empty()) {
-    result.scale = unit_scale(options.units);
-    result.units = options.units;
-  } else if (options.scale != 0.0) {
-    if (!(options.scale > 0.0) || !std::isfinite(options.scale))
-      throw std::invalid_argument("load_mesh: scale must be finite and > 0, got " +
-                                  std::to_string(options.scale));
-    result.scale = options.scale;
-    result.units = "";
-  }
+  const UnitScale unit = resolve_units(options.scale != 0.0 ? std::optional<double>(options.scale) : std::nullopt, options.units,
+                    "load_mesh");
+  result.scale = unit.scale;
+  result.units = unit.units;
 
   // File checks first: assimp's own messages for these are vague.
   std::error_code ec;

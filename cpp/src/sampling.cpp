@@ -3,6 +3,7 @@
 #include "grasp_tool/sampling.hpp"
 
 #include <Eigen/Geometry>
+#include <omp.h>
 
 #include <algorithm>
 #include <cmath>
@@ -52,12 +53,12 @@ FaceTable face_table(const Mesh& m) {
 }
 
 // Draws samples [begin, end) of the i.i.d. by-area stream for `seed` into the columns.
-void draw(const Mesh& m, const FaceTable& t, std::uint64_t seed, Eigen::Index count,
+void draw(const Mesh& m, const FaceTable& t, std::uint64_t seed, Eigen::Index count, int threads,
           SurfaceSample& out) {
   out.points.resize(3, count);
   out.normals.resize(3, count);
   out.faces.resize(count);
-#pragma omp parallel for schedule(static) if (count >= 50000)
+#pragma omp parallel for schedule(static) if (count >= 50000) num_threads(threads)
   for (Eigen::Index k = 0; k < count; ++k) {
     std::uint64_t s = seed * 0xd1342543de82ef95ULL + static_cast<std::uint64_t>(k);
     s = splitmix(s);  // decorrelate neighbouring k
@@ -238,6 +239,7 @@ SurfaceSample sample_surface(const Mesh& mesh, const SampleOptions& options) {
                                 std::to_string(options.oversampling));
   SurfaceSample out;
   const FaceTable t = face_table(mesh);
+  const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
   if (options.count == 0) {
     out.points.resize(3, 0);
     out.normals.resize(3, 0);
@@ -247,12 +249,12 @@ SurfaceSample sample_surface(const Mesh& mesh, const SampleOptions& options) {
   if (!(t.total > 0.0))
     throw std::invalid_argument("sample_surface: the mesh has no area to sample");
   if (options.method == SampleMethod::random) {
-    draw(mesh, t, options.seed, options.count, out);
+    draw(mesh, t, options.seed, options.count, threads, out);
     return out;
   }
   SurfaceSample cand;
   draw(mesh, t, options.seed, static_cast<Eigen::Index>(options.count) * options.oversampling,
-       cand);
+       threads, cand);
   const std::vector<int> keep = eliminate(cand.points, t.total, options.count);
   const Eigen::Index k = static_cast<Eigen::Index>(keep.size());
   out.points.resize(3, k);

@@ -19,7 +19,8 @@ namespace grasp_tool {
 using detail::fail;
 
 SearchProblem::SearchProblem(const GraspProblem& problem, int contacts, GraspType type,
-                             const GraspConstraints& constraints, int neighbors)
+                             const GraspConstraints& constraints, int neighbors,
+                             int threads)
     : problem_(problem), contacts_(contacts), type_(type), constraints_(constraints) {
   if (contacts < 2 || contacts > 6) fail("contacts", "an integer in 2..6", contacts);
   if (neighbors < 1) fail("neighbors", "an integer >= 1", neighbors);
@@ -69,7 +70,7 @@ SearchProblem::SearchProblem(const GraspProblem& problem, int contacts, GraspTyp
   knn_k_ = std::max(0, std::min(neighbors, L - 1));
   knn_.assign(static_cast<std::size_t>(K) * static_cast<std::size_t>(knn_k_), -1);
   if (knn_k_ > 0) {
-#pragma omp parallel
+#pragma omp parallel num_threads(threads > 0 ? threads : omp_get_max_threads())
     {
       std::vector<std::pair<double, int>> d(static_cast<std::size_t>(L));
 #pragma omp for schedule(static)

@@ -262,36 +262,22 @@ def _check_object_options(mesh, object_name, scale, units) -> None:
                                      f"{', '.join(names)})", param_hint="'--object'")
 
 
-def _load_object(mesh, object_name, scale, units, samples, seed):
+def _load_object(mesh, object_name, scale, units, samples, seed, threads=None):
     """The object from --mesh or --object, and the `object` section of the result."""
     from . import load_object
     from .results import object_entry
 
     _check_object_options(mesh, object_name, scale, units)
     if object_name is not None:
-        obj = _library(load_object, object_name, samples=samples, seed=seed)
+        obj = _library(load_object, object_name, samples=samples, seed=seed, threads=threads)
         return obj, object_entry(obj, name=object_name)
-    obj = _library(load_object, mesh, scale=scale, units=units, samples=samples, seed=seed)
+    obj = _library(load_object, mesh, scale=scale, units=units, samples=samples, seed=seed,
+                   threads=threads)
     return obj, object_entry(obj, name=Path(mesh).stem, file=mesh, scale=scale, units=units)
 
 
 def _mu_label(mu: float) -> str:
     return f"{mu:g}"
-
-
-def _jacobian(points, center, rho) -> dict:
-    """Grasp-matrix measures of the point-finger hand (docs/conventions.md)."""
-    from . import ellipsoids
-    from .results import number, vector
-
-    e = ellipsoids(points, center=center, torque_scale=rho)
-    return {
-        "singular_values": vector(e.singular_values),
-        "min_singular_value": number(e.min_singular_value),
-        "volume": number(e.wrench_volume),
-        "isotropy": number(e.isotropy),
-        "rank": int(e.rank),
-    }
 
 
 # ---------------------------------------------------------------------------------------------
@@ -356,6 +342,7 @@ def optimize(mesh, object_name, samples, scale, units, contacts, mu, grasp, stra
              threads, max_aperture, min_spacing, gws, out, visuals, fmt, force, quiet):
     """Search the optimal force-closure grasp of an object, per grasp type and friction."""
     from . import results as R
+    from .quality import DEFAULT_CONE_EDGES, DEFAULT_F_MAX
 
     log = _Log(quiet)
     grasps = list(GRASPS) if grasp == "both" else [grasp]
@@ -366,7 +353,7 @@ def optimize(mesh, object_name, samples, scale, units, contacts, mu, grasp, stra
     R.check_output(out_dir, _planned_files(name, grasps, mu, visuals), force)
 
     log(f"loading {mesh or object_name}")
-    obj, obj_entry = _load_object(mesh, object_name, scale, units, samples, seed)
+    obj, obj_entry = _load_object(mesh, object_name, scale, units, samples, seed, threads)
     for warning in obj_entry["warnings"]:
         log(f"warning: {warning}")
     rho = float(obj.radius)
@@ -380,14 +367,14 @@ def optimize(mesh, object_name, samples, scale, units, contacts, mu, grasp, stra
             log(f"searching the {g} grasp, mu {_mu_label(m)}")
             res = _search(obj, log, contacts=contacts, mu=m, grasp=g, strategy=strategy, seed=seed,
                           budget=budget, threads=threads, constraints=constraints or None, gws=gws)
-            entry = _entry(obj, res, g, m, rho)
+            entry = R.result_entry(obj, res, g, m, rho)
             found_all &= entry["found"]
             entries.append(entry)
 
     parameters = {
         "contacts": contacts, "mu": list(mu), "grasp": grasps, "strategy": strategy, "seed": seed,
         "budget": budget, "threads": threads, "gws": gws, "samples": samples,
-        "cone_edges": 8, "f_max": 1.0, "torque_scale": rho,  # the library's defaults
+        "cone_edges": DEFAULT_CONE_EDGES, "f_max": DEFAULT_F_MAX, "torque_scale": rho,
         "constraints": {"max_aperture": max_aperture, "min_spacing": min_spacing},
     }
     files = {"result": "result.json", "report": None, "viewer": None}
@@ -464,28 +451,6 @@ def _search(obj, log, **kwargs):
         log.close()
 
 
-def _entry(obj, res, grasp, mu, rho) -> dict:
-    """One element of `results` in result.json from an optimize() result."""
-    from . import results as R
-
-    best = getattr(res, "best", None)
-    found = best is not None and bool(getattr(best, "force_closure", False))
-    entry = {
-        "grasp": grasp, "mu": float(mu), "found": found,
-        "quality": R.quality(grasp, getattr(best, "quality", None) if found else None, found),
-        "measures": R.measures(best) if found else None,
-        "contacts": [], "jacobian": None,
-        "ggl": R.ggl_rows(getattr(res, "ggl", None), top=10),
-        "stats": R.stats(getattr(res, "stats", {})),
-        "history": [R.number(q) for q in (getattr(res, "history", None) if getattr(res, "history", None) is not None else [])],
-        "visuals": {"images": [], "glb": None},
-    }
-    if found:
-        entry["contacts"] = R.contacts(best.points, best.normals, best.forces, best.indices)
-        entry["jacobian"] = _jacobian(best.points, obj.center_of_mass, rho)
-    return entry
-
-
 def _table(doc: dict, out_dir: Path) -> str:
     o = doc["object"]
     lines = [f"object   {o['name']}{' (built-in)' if o['builtin'] else ''}: {o['vertices']} vertices, "
@@ -517,8 +482,6 @@ def _table(doc: dict, out_dir: Path) -> str:
 # ---------------------------------------------------------------------------------------------
 # grasp-tool evaluate
 
-GRASP_FORMAT = "grasp-tool-grasp"
-
 
 @main.command()
 @_object_options
@@ -548,28 +511,25 @@ def evaluate(mesh, object_name, samples, scale, units, grasp_file, mu, grasp, ta
     """Score a given grasp (contacts, optional measured forces) with every measure."""
     import numpy as np
 
-    from . import grasp_quality, gravity_wrench
+    from . import grasp_quality, read_grasps
     from . import results as R
+    from .objects import surface_normals
+    from .quality import load_wrench
 
-    spec = _read_grasp_file(grasp_file, grasp, mu)
-    grasp = grasp or spec["grasp"] or "power"
-    mu = mu if mu is not None else spec["mu"] if spec["mu"] is not None else 0.5
-    target = target if target is not None else spec["target"]
+    try:
+        spec = read_grasps(grasp_file, grasp=grasp, mu=mu)[0]
+    except ValueError as exc:  # GraspFileError: the message names the file
+        raise InputError(f"--grasp-file {_one_line(exc)}") from exc
+    grasp = grasp or spec.grasp or "power"
+    mu = mu if mu is not None else spec.mu if spec.mu is not None else 0.5
+    target = target if target is not None else spec.target
     obj, obj_entry = _load_object(mesh, object_name, scale, units, samples, seed)
-    points = spec["points"]
-    normals = spec["normals"]
-    if normals is None:
-        normals = _surface_normals(obj, points)
+    points = spec.points
+    normals = spec.normals if spec.normals is not None else surface_normals(obj, points)
     center, rho = np.asarray(obj.center_of_mass, float), float(obj.radius)
-    external = None  # the load in the library's convention [f; tau / rho]
-    if load is not None or mass is not None:
-        external = np.zeros(6)
-        if load is not None:
-            external += np.concatenate([load[:3], load[3:] / rho])
-        if mass is not None:
-            external += np.asarray(_library(gravity_wrench, mass, point=center, center=center,
-                                            torque_scale=rho), float)
-    q = _library(grasp_quality, points, normals, mu=mu, cone_edges=cone_edges, forces=spec["forces"],
+    # The load in the library's convention [f; tau / rho].
+    external = _library(load_wrench, load=load, mass=mass, torque_scale=rho, center=center)
+    q = _library(grasp_quality, points, normals, mu=mu, cone_edges=cone_edges, forces=spec.forces,
                  torque_scale=rho, center=center, gws=gws, external_wrench=external)
     fc = bool(q.force_closure)
     value = _value(grasp, q, target) if fc else None
@@ -589,9 +549,9 @@ def evaluate(mesh, object_name, samples, scale, units, grasp_file, mu, grasp, ta
         "cone_edges": cone_edges, "gws": gws, "torque_scale": rho,
         "external_load": None if external is None else {
             "force": R.vector(external[:3]), "torque": R.vector(external[3:] * rho)},
-        "contacts": R.contacts(points, normals, spec["forces"]),
-        "normals_from_mesh": spec["normals"] is None,
-        "measures": measures, "jacobian": _jacobian(points, center, rho),
+        "contacts": R.contacts(points, normals, spec.forces),
+        "normals_from_mesh": spec.normals is None,
+        "measures": measures, "jacobian": R.jacobian(points, center, rho),
         "target": None if target is None else {"grasp": grasp, "quality": float(target)},
         "value": value,
     }
@@ -608,114 +568,16 @@ def evaluate(mesh, object_name, samples, scale, units, grasp_file, mu, grasp, ta
 
 
 def _value(grasp, q, target):
-    """The value function of docs/conventions.md: power Q_op / Q_opt, precision Q_opt / Q_op."""
+    """The library's value function (power Q_op / Q_opt, precision Q_opt / Q_op), or None
+    without a target; a target that is not a positive number is bad input (exit 2)."""
+    from .quality import value_function
+
     if target is None:
         return None
-    if grasp == "power":
-        return float(q.epsilon) / float(target)
-    return float(target) / float(q.precision)
-
-
-def _read_grasp_file(path, grasp, mu) -> dict:
-    """Contacts (n x 3 positions; normals or None; forces or None), mu, grasp type, target."""
-    import numpy as np
-
-    from .results import SCHEMA_ID
-
     try:
-        data = json.loads(Path(path).read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InputError(f"--grasp-file {path}: not valid JSON ({_one_line(exc)})")
-    if not isinstance(data, dict):
-        raise InputError(f"--grasp-file {path}: expected a JSON object, got {type(data).__name__}")
-    out = {"grasp": None, "mu": None, "target": None}
-    if data.get("schema") == SCHEMA_ID:  # a result.json of `optimize`: take one of its grasps
-        rows = [r for r in data.get("results", []) if r.get("found")
-                and (grasp is None or r["grasp"] == grasp) and (mu is None or r["mu"] == mu)]
-        if not rows:
-            raise InputError(f"--grasp-file {path}: no force-closure result"
-                             + (f" for grasp {grasp}" if grasp else "") + (f" at mu {mu:g}" if mu is not None else ""))
-        row = rows[0]
-        contacts = row["contacts"]
-        out.update(grasp=row["grasp"], mu=row["mu"], target=row["quality"]["value"])
-    else:
-        fmt, version = data.get("format"), data.get("version")
-        if fmt not in (None, GRASP_FORMAT) or version not in (None, 1):
-            raise InputError(f"--grasp-file {path}: expected format {GRASP_FORMAT!r} version 1, "
-                             f"got {fmt!r} version {version!r}")
-        contacts = data.get("contacts")
-        t = data.get("target")
-        if t is not None:
-            if not isinstance(t, dict) or not isinstance(t.get("quality"), (int, float)) \
-                    or t.get("grasp", "power") not in GRASPS:
-                raise InputError(f"--grasp-file {path}: target: expected {{\"grasp\": \"power\"|"
-                                 f"\"precision\", \"quality\": number}}, got {t!r}")
-            out.update(grasp=t.get("grasp", "power"), target=float(t["quality"]))
-        if data.get("mu") is not None:
-            if not isinstance(data["mu"], (int, float)) or data["mu"] < 0:
-                raise InputError(f"--grasp-file {path}: mu: expected a number >= 0, got {data['mu']!r}")
-            out["mu"] = float(data["mu"])
-    if not isinstance(contacts, list) or not (2 <= len(contacts) <= 16):
-        raise InputError(f"--grasp-file {path}: contacts: expected a list of 2 to 16 contacts, got {contacts!r:.60}")
-
-    def column(key, width):
-        have = [isinstance(c, dict) and c.get(key) is not None for c in contacts]
-        if not any(have):
-            return None
-        if not all(have):
-            raise InputError(f"--grasp-file {path}: contacts: {key!r} given for some contacts but not all")
-        try:
-            values = [np.asarray(c[key], dtype=float) for c in contacts]
-        except (TypeError, ValueError):
-            raise InputError(f"--grasp-file {path}: contacts: {key!r} must hold numbers")
-        shapes = {v.shape for v in values}
-        allowed = {(width,)} | ({()} if key == "force" else set())
-        if len(shapes) != 1 or not shapes <= allowed:
-            raise InputError(f"--grasp-file {path}: contacts: {key!r} expected "
-                             + ("a number or 3 numbers" if key == "force" else f"{width} numbers")
-                             + f" per contact (the same for all), got shapes {sorted(shapes)}")
-        a = np.stack(values)
-        if not np.all(np.isfinite(a)):
-            raise InputError(f"--grasp-file {path}: contacts: {key!r} has a value that is not finite")
-        return a
-
-    out["points"] = column("position", 3)
-    if out["points"] is None:
-        raise InputError(f"--grasp-file {path}: contacts: every contact needs a \"position\" [x, y, z]")
-    normals = column("normal", 3)
-    if normals is not None:
-        # Hand-written files round their numbers: accept unit normals to 1%, then normalise.
-        length = np.linalg.norm(normals, axis=1)
-        bad = np.nonzero(np.abs(length - 1.0) > 1e-2)[0]
-        if len(bad):
-            raise InputError(f"--grasp-file {path}: contact {bad[0] + 1}: 'normal' expected a unit "
-                             f"vector, got length {length[bad[0]]:.6g}")
-        normals = normals / length[:, None]
-    out["normals"] = normals
-    out["forces"] = column("force", 3)
-    return out
-
-
-def _surface_normals(obj, points):
-    """Inward normals at given surface points: the area-weighted normal of the mesh vertex
-    nearest each point, oriented like the nearest surface sample (which is inward)."""
-    import numpy as np
-
-    v = np.asarray(obj.vertices, float)
-    f = np.asarray(obj.faces, np.int64)
-    fn = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])  # length = 2 x area
-    vn = np.zeros_like(v)
-    for k in range(3):
-        np.add.at(vn, f[:, k], fn)
-    sp, sn = np.asarray(obj.samples.points, float), np.asarray(obj.samples.normals, float)
-    normals = []
-    for p in points:
-        n = vn[np.argmin(np.sum((v - p) ** 2, axis=1))]
-        n = n / (np.linalg.norm(n) or 1.0)
-        if n @ sn[np.argmin(np.sum((sp - p) ** 2, axis=1))] < 0:
-            n = -n
-        normals.append(n)
-    return np.array(normals)
+        return value_function(q.epsilon if grasp == "power" else q.precision, target, grasp)
+    except ValueError as exc:
+        raise InputError(f"--target: expected the optimal quality, a finite number > 0, got {target!r}") from exc
 
 
 def _evaluate_table(doc) -> str:

@@ -30,7 +30,8 @@ MeshError.__module__ = "grasp_tool"
 
 _log = logging.getLogger("grasp_tool.objects")
 
-__all__ = ["MeshError", "GraspObject", "SurfaceSamples", "load_object", "builtin_objects"]
+__all__ = ["MeshError", "GraspObject", "SurfaceSamples", "load_object", "builtin_objects",
+           "surface_normals"]
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
@@ -124,6 +125,12 @@ def builtin_object_info() -> list:
     return [dict(b) for b in _core._builtin_objects()]
 
 
+def _number(value, what: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"load_object: {what} must be a number, got {value!r}")
+    return float(value)
+
+
 def _positive_or_zero(value, what: str) -> float:
     if value is None:
         return 0.0
@@ -182,6 +189,7 @@ def load_object(
     density: Optional[float] = None,
     mass: Optional[float] = None,
     even: bool = False,
+    threads: Optional[int] = None,
 ) -> GraspObject:
     """Load an object: a mesh file, a built-in name, or a ``trimesh.Trimesh``.
 
@@ -202,6 +210,8 @@ def load_object(
         mass: kg; the density follows from the volume.
         even: blue-noise samples (sample elimination, evenly spaced) instead of independent
             points by area.
+        threads: OpenMP threads of the sampling (used from 50000 samples on); ``None``: all
+            cores. The samples do not depend on it.
 
     Returns:
         A :class:`GraspObject`, every array in the object frame (origin at the centre of mass,
@@ -213,9 +223,8 @@ def load_object(
             format, unreadable, has no triangles, non-finite coordinates or zero area.
         ValueError: bad arguments (both scale and units, an unknown unit, negative samples...).
     """
-    if scale is not None and units is not None:
-        raise ValueError(f"load_object: give scale or units, not both (got {scale!r}, {units!r})")
-    scale_f = _positive_or_zero(scale, "scale")
+    # scale and units are checked and resolved once, in C++ (resolve_units).
+    scale_f = None if scale is None else _number(scale, "scale")
     units_s = "" if units is None else str(units)
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 0:
         raise ValueError(f"load_object: samples must be an integer >= 0, got {samples!r}")
@@ -225,7 +234,11 @@ def load_object(
         raise ValueError("load_object: give density or mass, not both")
     dens = _positive_or_zero(density, "density")
     mass_f = _positive_or_zero(mass, "mass")
-    common = dict(samples=int(samples), seed=int(seed), density=dens, mass=mass_f, even=bool(even))
+    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer))
+                                or threads < 1):
+        raise ValueError(f"load_object: threads must be an integer >= 1 or None, got {threads!r}")
+    common = dict(samples=int(samples), seed=int(seed), density=dens, mass=mass_f, even=bool(even),
+                  threads=0 if threads is None else int(threads))
 
     if (not hasattr(path_or_name, "vertices") and hasattr(path_or_name, "geometry")
             and hasattr(path_or_name, "to_mesh")):  # a trimesh.Scene: node transforms applied
@@ -267,3 +280,36 @@ def load_object(
         for chunk in iter(lambda: f.read(1 << 20), b""):
             h.update(chunk)
     return _wrap(d, path.resolve(), h.hexdigest())
+
+
+def surface_normals(obj: GraspObject, points) -> np.ndarray:
+    """Inward unit normals at points on the surface of `obj` (object frame, metres).
+
+    Each point takes the area-weighted normal of its nearest mesh vertex, oriented like its
+    nearest surface sample (whose normal points inward). Used when a grasp file gives contact
+    positions without normals.
+
+    Args:
+        obj: what :func:`load_object` returns (with samples).
+        points: (n, 3) positions, metres, object frame.
+    Returns:
+        (n, 3) float64 unit normals pointing into the object.
+    """
+    p = np.asarray(points, dtype=float).reshape(-1, 3)
+    v = np.asarray(obj.vertices, float)
+    f = np.asarray(obj.faces, np.int64)
+    fn = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])  # length = 2 x area
+    vn = np.zeros_like(v)
+    for k in range(3):
+        np.add.at(vn, f[:, k], fn)
+    sp, sn = np.asarray(obj.samples.points, float), np.asarray(obj.samples.normals, float)
+    if len(sp) == 0:
+        raise ValueError("surface_normals: the object has no surface samples to orient the normals")
+    normals = []
+    for q in p:
+        n = vn[np.argmin(np.sum((v - q) ** 2, axis=1))]
+        n = n / (np.linalg.norm(n) or 1.0)
+        if n @ sn[np.argmin(np.sum((sp - q) ** 2, axis=1))] < 0:
+            n = -n
+        normals.append(n)
+    return np.array(normals).reshape(-1, 3)

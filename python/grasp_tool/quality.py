@@ -20,7 +20,15 @@ __all__ = [
     "ellipsoids",
     "value_function",
     "gravity_wrench",
+    "load_wrench",
 ]
+
+
+#: The library's wrench-space defaults (C++ WrenchSpaceOptions), read once so that no caller
+#: repeats them.
+_DEFAULTS = _core.WrenchSpaceOptions()
+DEFAULT_CONE_EDGES = int(_DEFAULTS.cone_edges)
+DEFAULT_F_MAX = float(_DEFAULTS.f_max)
 
 
 def _points(name, value, n=None):
@@ -84,7 +92,7 @@ def _options(*, cone_edges, f_max, torque_scale, center, gws, external_wrench):
     return o
 
 
-def grasp_quality(points, normals, *, mu, torque_scale, cone_edges=8, f_max=1.0, forces=None,
+def grasp_quality(points, normals, *, mu, torque_scale, cone_edges=DEFAULT_CONE_EDGES, f_max=DEFAULT_F_MAX, forces=None,
                   center=(0.0, 0.0, 0.0), gws="L1", external_wrench=None):
     """Force closure and quality of one grasp given by explicit contacts.
 
@@ -140,7 +148,7 @@ class GraspBatch:
         return len(self.epsilon)
 
 
-def evaluate_grasps(points, normals, grasps, *, mu, torque_scale, cone_edges=8, f_max=1.0,
+def evaluate_grasps(points, normals, grasps, *, mu, torque_scale, cone_edges=DEFAULT_CONE_EDGES, f_max=DEFAULT_F_MAX,
                     center=(0.0, 0.0, 0.0), gws="L1", external_wrench=None, threads=None,
                     method="fast"):
     """Evaluate k grasps given as a (k, n) int array of indices into ``points``.
@@ -217,6 +225,29 @@ def value_function(q_operator, q_optimum, kind="power"):
     if kind not in kinds:
         raise ValueError(f"kind: expected 'power' or 'precision', got {kind!r}")
     return _core.value_function(float(q_operator), float(q_optimum), kinds[kind])
+
+
+def load_wrench(*, load=None, mass=None, torque_scale, center=(0.0, 0.0, 0.0),
+                gravity=(0.0, 0.0, -9.81)):
+    """The external wrench to resist (condition 2) in the library's convention
+    [force (N); torque / torque_scale (N)], from a physical load and/or an object's weight.
+
+    load: None or 6 numbers [force (N); torque (N m) about ``center``], object frame.
+    mass: None or kg: the object's weight under ``gravity`` (m/s^2) acting at ``center``.
+    Returns a (6,) array, or None when neither is given.
+    """
+    if load is None and mass is None:
+        return None
+    rho = _positive("torque_scale", torque_scale)
+    c = _vector("center", center, 3)
+    w = np.zeros(6)
+    if load is not None:
+        f = _vector("load", load, 6)
+        w += np.concatenate([f[:3], f[3:] / rho])
+    if mass is not None:
+        w += np.asarray(gravity_wrench(mass, gravity, point=c, center=c, torque_scale=rho),
+                        dtype=float).reshape(6)
+    return w
 
 
 def gravity_wrench(mass, gravity=(0.0, 0.0, -9.81), *, point=(0.0, 0.0, 0.0),

@@ -1,4 +1,5 @@
-"""Results of a run: the versioned `result.json` (schema in `schema/result-1.json`) and safe writes.
+"""Results of a run: the versioned `result.json` (schema in `schema/result-2.json`; version 1
+files are still read) and safe writes.
 
 Files are written atomically (a temporary file in the same folder, then `os.replace`), so a
 reader never sees half a file. Nothing already in an output folder is replaced unless the caller
@@ -12,13 +13,17 @@ import json
 import math
 import os
 import tempfile
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 
-SCHEMA_ID = "urn:grasp-tool:result-1"
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+SCHEMA_ID = f"urn:grasp-tool:result-{SCHEMA_VERSION}"
+#: Schemas this version reads (it writes only the newest).
+READABLE_SCHEMAS = {f"urn:grasp-tool:result-{v}": v for v in (1, 2)}
 #: How each grasp type ranks its quality (docs/conventions.md).
 METRICS = {
     "power": {"metric": "epsilon", "better": "larger"},
@@ -30,17 +35,20 @@ class OutputExistsError(FileExistsError):
     """The output folder already holds files this run would write (and `force` was not given)."""
 
 
-def load_schema() -> dict:
-    """The JSON Schema of `result.json`, as shipped in the package."""
-    text = resources.files("grasp_tool").joinpath("schema", "result-1.json").read_text("utf-8")
+def load_schema(version: int = SCHEMA_VERSION) -> dict:
+    """The JSON Schema of `result.json` version `version`, as shipped in the package."""
+    text = resources.files("grasp_tool").joinpath("schema", f"result-{version}.json").read_text("utf-8")
     return json.loads(text)
 
 
 def validate(result: dict) -> None:
-    """Raise `jsonschema.ValidationError` unless `result` follows the shipped schema."""
+    """Raise `jsonschema.ValidationError` unless `result` follows the shipped schema of its
+    version (the newest when it names none this version reads)."""
     import jsonschema
 
-    jsonschema.validate(result, load_schema(), cls=jsonschema.Draft202012Validator)
+    version = READABLE_SCHEMAS.get(result.get("schema") if isinstance(result, dict) else None,
+                                   SCHEMA_VERSION)
+    jsonschema.validate(result, load_schema(version), cls=jsonschema.Draft202012Validator)
 
 
 def sha256_file(path) -> str:
@@ -144,13 +152,17 @@ def force_vectors(forces, normals) -> np.ndarray:
     return f.reshape(len(normals), 3)
 
 
-def contacts(points, normals, forces=None, indices=None) -> list[dict]:
+def contacts(points, normals, forces=None, indices=None, file_points=None) -> list[dict]:
+    """The `contacts` rows: object-frame position, inward normal, optional sample index, force
+    vector and position in the mesh file's coordinates (`position_file`)."""
     points = np.asarray(points, dtype=float).reshape(-1, 3)
     normals = np.asarray(normals, dtype=float).reshape(-1, 3)
     rows = []
     fv = None if forces is None else force_vectors(forces, normals)
     for i in range(len(points)):
         row = {"position": vector(points[i]), "normal": vector(normals[i])}
+        if file_points is not None:
+            row["position_file"] = vector(np.asarray(file_points, dtype=float).reshape(-1, 3)[i])
         if indices is not None:
             row["index"] = int(np.asarray(indices).ravel()[i])
         if fv is not None:
@@ -265,3 +277,221 @@ def document(*, object_: dict, parameters: dict, results: list[dict], files: dic
         "results": results,
         "files": files,
     }
+
+
+def jacobian(points, center, rho) -> dict:
+    """The `jacobian` section: grasp-matrix measures of the point-finger hand."""
+    from .quality import ellipsoids
+
+    e = ellipsoids(points, center=center, torque_scale=rho)
+    return {
+        "singular_values": vector(e.singular_values),
+        "min_singular_value": number(e.min_singular_value),
+        "volume": number(e.wrench_volume),
+        "isotropy": number(e.isotropy),
+        "rank": int(e.rank),
+    }
+
+
+def file_positions(obj, points) -> np.ndarray:
+    """(n, 3) object-frame points (m) in the mesh file's own coordinates and units:
+    ``(p + frame_origin) / scale`` (the object frame keeps the file's axes)."""
+    origin = np.asarray(_get(obj, "frame_origin", default=np.zeros(3)), dtype=float).reshape(3)
+    scale = float(_get(obj, "scale", default=1.0) or 1.0)
+    return (np.asarray(points, dtype=float).reshape(-1, 3) + origin) / scale
+
+
+def result_entry(obj, res, grasp: str, mu: float, rho: float) -> dict:
+    """One element of `results` in result.json from an ``optimize()`` result."""
+    best = getattr(res, "best", None)
+    found = best is not None and bool(getattr(best, "force_closure", False))
+    history = getattr(res, "history", None)
+    entry = {
+        "grasp": grasp, "mu": float(mu), "found": found,
+        "quality": quality(grasp, getattr(best, "quality", None) if found else None, found),
+        "measures": measures(best) if found else None,
+        "contacts": [], "jacobian": None,
+        "ggl": ggl_rows(getattr(res, "ggl", None), top=10),
+        "stats": stats(getattr(res, "stats", {})),
+        "history": [number(q) for q in (history if history is not None else [])],
+        "visuals": {"images": [], "glb": None},
+    }
+    if found:
+        entry["contacts"] = contacts(best.points, best.normals, best.forces, best.indices,
+                                     file_points=file_positions(obj, best.points))
+        entry["jacobian"] = jacobian(best.points, obj.center_of_mass, rho)
+    return entry
+
+
+# ---------------------------------------------------------------------------------------------
+# Reading grasps back: result.json of `optimize`, or a hand-written grasp file
+
+#: The `format` name of a hand-written grasp file (see docs/cli.md).
+GRASP_FORMAT = "grasp-tool-grasp"
+_GRASP_FILE_KEYS = {"format", "version", "mu", "target", "contacts", "object"}
+_CONTACT_KEYS = {"position", "normal", "force", "index", "position_file"}
+
+
+class GraspFileError(ValueError):
+    """A grasp or result file that cannot be read; the message names the file and the field."""
+
+
+@dataclass(frozen=True, eq=False)
+class GraspSpec:
+    """One grasp read from a file, in what :func:`grasp_tool.grasp_quality` and the assist
+    session take.
+
+    Attributes:
+        points: (n, 3) contact positions, metres, object frame.
+        normals: (n, 3) inward unit normals, or None (look them up on the mesh:
+            :func:`grasp_tool.objects.surface_normals`).
+        forces: None, (n,) normal forces or (n, 3) force vectors, newtons.
+        indices: (n,) surface-sample indices (result.json) or None.
+        grasp: "power", "precision" or None (not said).
+        mu: friction coefficient or None (not said).
+        target: the optimal quality to compare with (value function), or None.
+        object: the file's `object` section (name, sha256, scale, units...) or None.
+        source: the file it came from.
+    """
+
+    points: np.ndarray
+    normals: Optional[np.ndarray]
+    forces: Optional[np.ndarray]
+    indices: Optional[np.ndarray]
+    grasp: Optional[str]
+    mu: Optional[float]
+    target: Optional[float]
+    object: Optional[dict]
+    source: str
+
+
+def read_grasps(path, *, grasp: Optional[str] = None, mu: Optional[float] = None) -> list:
+    """Grasps from a ``result.json`` of ``optimize`` (its force-closure results, filtered by
+    `grasp` and `mu` when given) or a hand-written grasp file (``{"contacts": [{"position":
+    [x, y, z], "normal": [...], "force": f or [fx, fy, fz]}, ...], "mu": ..., "target":
+    {"grasp": ..., "quality": ...}}``; see docs/cli.md).
+
+    Returns:
+        A non-empty list of :class:`GraspSpec`.
+
+    Raises:
+        GraspFileError (a ValueError) naming the file and the problem: not JSON, an unknown
+        key, a missing or malformed field, no matching result.
+    """
+    where = str(path)
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise GraspFileError(f"{where}: not valid JSON ({' '.join(str(exc).split())})") from None
+    if not isinstance(data, dict):
+        raise GraspFileError(f"{where}: expected a JSON object, got {type(data).__name__}")
+    if str(data.get("schema", "")).startswith("urn:grasp-tool:result-"):
+        return _read_result(where, data, grasp, mu)
+    return [_read_grasp_file(where, data)]
+
+
+def _read_result(where: str, data: dict, grasp, mu) -> list:
+    if data.get("schema") not in READABLE_SCHEMAS:
+        raise GraspFileError(f"{where}: schema {data.get('schema')!r} is not one this version "
+                             f"reads ({', '.join(READABLE_SCHEMAS)})")
+    import jsonschema
+
+    try:
+        validate(data)
+    except jsonschema.ValidationError as exc:
+        at = "/".join(str(p) for p in exc.absolute_path) or "(top level)"
+        raise GraspFileError(f"{where}: {at}: {' '.join(exc.message.split())}") from None
+    rows = [r for r in data["results"] if r.get("found")
+            and (grasp is None or r["grasp"] == grasp) and (mu is None or r["mu"] == mu)]
+    if not rows:
+        raise GraspFileError(f"{where}: no force-closure result"
+                             + (f" for grasp {grasp}" if grasp else "")
+                             + (f" at mu {mu:g}" if mu is not None else ""))
+    out = []
+    for row in rows:
+        spec = _contacts(where, row["contacts"])
+        out.append(GraspSpec(**spec, grasp=row["grasp"], mu=float(row["mu"]),
+                             target=row["quality"]["value"], object=data["object"], source=where))
+    return out
+
+
+def _read_grasp_file(where: str, data: dict) -> GraspSpec:
+    unknown = sorted(set(data) - _GRASP_FILE_KEYS)
+    if unknown:
+        raise GraspFileError(f"{where}: unknown key {unknown[0]!r} (expected "
+                             f"{', '.join(sorted(_GRASP_FILE_KEYS))})")
+    fmt, version = data.get("format"), data.get("version")
+    if fmt not in (None, GRASP_FORMAT) or version not in (None, 1):
+        raise GraspFileError(f"{where}: expected format {GRASP_FORMAT!r} version 1, "
+                             f"got {fmt!r} version {version!r}")
+    kind, target, mu = None, None, None
+    t = data.get("target")
+    if t is not None:
+        if (not isinstance(t, dict) or set(t) - {"grasp", "quality"}
+                or isinstance(t.get("quality"), bool) or not isinstance(t.get("quality"), (int, float))
+                or t.get("grasp", "power") not in METRICS):
+            raise GraspFileError(f"{where}: target: expected {{\"grasp\": \"power\"|\"precision\", "
+                                 f"\"quality\": number}}, got {t!r}")
+        kind, target = t.get("grasp", "power"), float(t["quality"])
+    if data.get("mu") is not None:
+        m = data["mu"]
+        if isinstance(m, bool) or not isinstance(m, (int, float)) or not (0 <= m < math.inf):
+            raise GraspFileError(f"{where}: mu: expected a number >= 0, got {m!r}")
+        mu = float(m)
+    obj = data.get("object")
+    if obj is not None and not isinstance(obj, dict):
+        raise GraspFileError(f"{where}: object: expected a JSON object, got {type(obj).__name__}")
+    return GraspSpec(**_contacts(where, data.get("contacts")), grasp=kind, mu=mu, target=target,
+                     object=obj, source=where)
+
+
+def _contacts(where: str, contacts) -> dict:
+    """Positions, normals, forces and indices of a `contacts` list, checked."""
+    if not isinstance(contacts, list) or not (2 <= len(contacts) <= 16):
+        raise GraspFileError(f"{where}: contacts: expected a list of 2 to 16 contacts, "
+                             f"got {contacts!r:.60}")
+    for i, c in enumerate(contacts):
+        if not isinstance(c, dict):
+            raise GraspFileError(f"{where}: contact {i + 1}: expected a JSON object, got {c!r:.40}")
+        unknown = sorted(set(c) - _CONTACT_KEYS)
+        if unknown:
+            raise GraspFileError(f"{where}: contact {i + 1}: unknown key {unknown[0]!r} (expected "
+                                 f"{', '.join(sorted(_CONTACT_KEYS))})")
+
+    def column(key, width):
+        have = [c.get(key) is not None for c in contacts]
+        if not any(have):
+            return None
+        if not all(have):
+            raise GraspFileError(f"{where}: contacts: {key!r} given for some contacts but not all")
+        try:
+            values = [np.asarray(c[key], dtype=float) for c in contacts]
+        except (TypeError, ValueError):
+            raise GraspFileError(f"{where}: contacts: {key!r} must hold numbers") from None
+        shapes = {v.shape for v in values}
+        allowed = {(width,)} | ({()} if key == "force" else set())
+        if len(shapes) != 1 or not shapes <= allowed:
+            raise GraspFileError(f"{where}: contacts: {key!r} expected "
+                                 + ("a number or 3 numbers" if key == "force" else f"{width} numbers")
+                                 + f" per contact (the same for all), got shapes {sorted(shapes)}")
+        a = np.stack(values)
+        if not np.all(np.isfinite(a)):
+            raise GraspFileError(f"{where}: contacts: {key!r} has a value that is not finite")
+        return a
+
+    points = column("position", 3)
+    if points is None:
+        raise GraspFileError(f"{where}: contacts: every contact needs a \"position\" [x, y, z]")
+    normals = column("normal", 3)
+    if normals is not None:
+        # Hand-written files round their numbers: accept unit normals to 1%, then normalise.
+        length = np.linalg.norm(normals, axis=1)
+        bad = np.nonzero(np.abs(length - 1.0) > 1e-2)[0]
+        if len(bad):
+            raise GraspFileError(f"{where}: contact {bad[0] + 1}: 'normal' expected a unit "
+                                 f"vector, got length {length[bad[0]]:.6g}")
+        normals = normals / length[:, None]
+    index = None  # sample indices: kept when every contact has an integer one
+    if all(isinstance(c.get("index"), int) and not isinstance(c.get("index"), bool) for c in contacts):
+        index = np.array([c["index"] for c in contacts], dtype=np.int64)
+    return {"points": points, "normals": normals, "forces": column("force", 3), "indices": index}

@@ -17,7 +17,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from . import _core
-from .quality import _options, _points
+from .quality import DEFAULT_CONE_EDGES, DEFAULT_F_MAX, _options, _points, load_wrench
 
 __all__ = ["optimize", "Constraints", "Grasp", "GraspTable", "SearchStats", "OptimizeResult"]
 
@@ -246,8 +246,7 @@ def _external(external_wrench, obj, center, rho, gravity):
         mass = float(getattr(obj, "mass", float("nan")))
         if not (math.isfinite(mass) and mass >= 0):
             raise ValueError(f"external_wrench: 'gravity' needs obj.mass (kg), got {mass!r}")
-        g = np.asarray(gravity, dtype=float).reshape(3)
-        return np.asarray(_core.gravity_wrench(mass, g, center, center, rho), dtype=float).reshape(6)
+        return load_wrench(mass=mass, torque_scale=rho, center=center, gravity=gravity)
     w = np.asarray(external_wrench, dtype=float).reshape(-1)
     if w.shape != (6,) or not np.all(np.isfinite(w)):
         raise ValueError(f"external_wrench: expected 6 finite numbers [N; N m / torque_scale], got {external_wrench!r}")
@@ -256,7 +255,7 @@ def _external(external_wrench, obj, center, rho, gravity):
 
 def optimize(obj, *, contacts=3, mu=0.5, grasp="power", strategy="default", seed=0, budget=None,
              threads=None, constraints=None, gws="L1", progress: Optional[Callable] = None,
-             f_max=1.0, cone_edges=8, torque_scale=None, external_wrench=None,
+             f_max=DEFAULT_F_MAX, cone_edges=DEFAULT_CONE_EDGES, torque_scale=None, external_wrench=None,
              gravity=(0.0, 0.0, -9.81), ggl_size=None, neighbors=12):
     """Search the optimal force-closure grasp of ``obj`` over its surface sample.
 

@@ -52,7 +52,9 @@ class GraspScene:
 
     vertices: (V, 3) mesh vertices, faces: (F, 3) triangle indices; points: (n, 3) contact
     positions, normals: (n, 3) inward unit normals, forces: (n, 3) force vectors (N) or (n,)
-    normal-force magnitudes; mu: friction coefficient; title and lines: legend text.
+    normal-force magnitudes; mu: friction coefficient; title and lines: legend text. Everything
+    is in the object frame (origin at the centre of mass); frame_origin: (3,) where that origin
+    lies in the mesh file's coordinates, scaled to metres (the GLB places the scene there).
     """
 
     vertices: np.ndarray
@@ -63,8 +65,10 @@ class GraspScene:
     mu: float
     title: str = ""
     lines: list[str] = field(default_factory=list)
+    frame_origin: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
     def __post_init__(self):
+        self.frame_origin = np.asarray(self.frame_origin, dtype=float).reshape(3)
         self.vertices = np.asarray(self.vertices, dtype=float).reshape(-1, 3)
         self.faces = np.asarray(self.faces, dtype=np.int64).reshape(-1, 3)
         self.points = np.asarray(self.points, dtype=float).reshape(-1, 3)
@@ -392,10 +396,14 @@ def project(points, camera: dict, size) -> np.ndarray:
 
 def glb_bytes(scene: GraspScene) -> bytes:
     """A binary glTF scene with one node per part (`object`, `contact_i`, `cone_i`, `force_i`);
-    the cones are semi-transparent (alphaMode BLEND)."""
+    the cones are semi-transparent (alphaMode BLEND). The geometry is in the object frame and
+    each node is translated by `frame_origin`, so a viewer shows the grasp on the mesh where
+    the file placed it (file axes and origin, metres)."""
     import trimesh
     from trimesh.visual.material import PBRMaterial
 
+    place = np.eye(4)
+    place[:3, 3] = scene.frame_origin
     out = trimesh.Scene()
     for part in scene_parts(scene):
         rgba = [float(c) for c in part.color]
@@ -405,7 +413,7 @@ def glb_bytes(scene: GraspScene) -> bytes:
         )
         mesh = trimesh.Trimesh(part.vertices, part.faces, process=False)
         mesh.visual = trimesh.visual.TextureVisuals(material=material)
-        out.add_geometry(mesh, node_name=part.name, geom_name=part.name)
+        out.add_geometry(mesh, node_name=part.name, geom_name=part.name, transform=place)
     return out.export(file_type="glb")
 
 
@@ -452,10 +460,14 @@ def scene_from_entry(obj, entry: dict, object_name: str) -> GraspScene:
     lines = [f"{q['metric']} = {q['value']:.6g} ({q['better']} is better), force closure: "
              f"{'yes' if q['force_closure'] else 'no'}",
              f"{len(c)} contacts; {entry['stats']['evaluations']} grasps evaluated"]
+    origin = np.asarray(getattr(obj, "frame_origin", np.zeros(3)), dtype=float).reshape(3)
+    lines.append("shown in the object frame: origin at the centre of mass, which is at "
+                 f"({', '.join(f'{x:+.4f}' for x in origin)}) m in the mesh file's axes")
     return GraspScene(
         obj.vertices, obj.faces, [k["position"] for k in c], [k["normal"] for k in c],
         [k["force"] for k in c], entry["mu"],
-        title=f"{object_name}: {entry['grasp']} grasp, mu {entry['mu']:g}", lines=lines)
+        title=f"{object_name}: {entry['grasp']} grasp, mu {entry['mu']:g}", lines=lines,
+        frame_origin=origin)
 
 
 def write_visuals(out_dir, obj, doc: dict, stems: dict, views=DEFAULT_VIEWS, size=(960, 720)) -> None:

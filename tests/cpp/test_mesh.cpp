@@ -9,6 +9,7 @@
 #include <Eigen/Geometry>
 
 #include <cmath>
+#include <optional>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -318,4 +319,38 @@ TEST(Object, FrameAtCentreOfMass) {
   EXPECT_NEAR(obj.radius, 0.5 * std::sqrt(0.2 * 0.2 + 0.04 * 0.04 + 0.02 * 0.02), 1e-12);
   EXPECT_LT(obj.samples.points.cwiseAbs().rowwise().maxCoeff().maxCoeff(), 0.1 + 1e-12);
   EXPECT_EQ(obj.samples.points.cols(), 100);
+}
+
+TEST(Units, ResolvedInOnePlace) {
+  const gt::UnitScale m = gt::resolve_units(std::nullopt, "", "f");
+  EXPECT_EQ(m.scale, 1.0);
+  EXPECT_EQ(m.units, "m");
+  const gt::UnitScale mm = gt::resolve_units(std::nullopt, "mm", "f");
+  EXPECT_EQ(mm.scale, 0.001);
+  EXPECT_EQ(mm.units, "mm");
+  const gt::UnitScale s = gt::resolve_units(2.5, "", "f");
+  EXPECT_EQ(s.scale, 2.5);
+  EXPECT_EQ(s.units, "");
+  for (double bad : {0.0, -1.0, std::nan(""), HUGE_VAL}) {
+    try {
+      gt::resolve_units(bad, "", "part.stl");
+      FAIL() << bad;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("part.stl: scale must be finite and > 0", 0), 0u) << e.what();
+    }
+  }
+  EXPECT_THROW(gt::resolve_units(0.001, "mm", "f"), std::invalid_argument);
+  EXPECT_THROW(gt::resolve_units(std::nullopt, "furlong", "f"), std::invalid_argument);
+}
+
+TEST(Mass, MessagesPrintSmallNumbers) {
+  // std::to_string would print 1e-9 as 0.000000.
+  gt::MassOptions o;
+  o.density = -1e-9;
+  try {
+    gt::mass_properties(box(0.1, 0.1, 0.1), true, o);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("-1e-09"), std::string::npos) << e.what();
+  }
 }

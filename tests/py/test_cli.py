@@ -486,6 +486,13 @@ def test_evaluate_matches_grasp_quality(tmp_path):
     result = invoke(["evaluate", "--object", "screwdriver", "--grasp-file", str(grasp), "--grasp", "precision",
                      "--target", "1.0", "--format", "json"])
     assert json.loads(result.stdout)["value"] == pytest.approx(1.0 / float(q.precision), rel=1e-12)
+    # The value comes from the library's value_function: a target that is not a positive
+    # number is bad input (exit 2), not an internal error.
+    for bad in ("0", "-1", "nan", "inf"):
+        for kind in ("power", "precision"):
+            result = invoke(["evaluate", "--object", "screwdriver", "--grasp-file", str(grasp),
+                             "--grasp", kind, "--target", bad])
+            assert result.exit_code == 2 and "--target" in one_line_error(result.stderr), (bad, kind)
 
 
 @needs_quality

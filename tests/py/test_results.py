@@ -44,8 +44,11 @@ def test_schema_is_shipped_in_the_package_and_valid():
     schema = R.load_schema()
     jsonschema.Draft202012Validator.check_schema(schema)
     assert schema["$id"] == R.SCHEMA_ID
-    source = json.loads((REPO / "python/grasp_tool/schema/result-1.json").read_text())
+    source = json.loads((REPO / f"python/grasp_tool/schema/result-{R.SCHEMA_VERSION}.json").read_text())
     assert schema == source  # the installed copy is the one in the repository
+    old = R.load_schema(1)  # still shipped: version 1 files are read
+    jsonschema.Draft202012Validator.check_schema(old)
+    assert old["$id"] == "urn:grasp-tool:result-1"
 
 
 @pytest.mark.parametrize("found", [True, False])
@@ -53,11 +56,11 @@ def test_document_validates(found):
     doc = sample_document(found)
     R.validate(doc)
     assert json.loads(R.to_json(doc)) == doc
-    assert doc["schema"] == R.SCHEMA_ID and doc["schema_version"] == 1
+    assert doc["schema"] == R.SCHEMA_ID and doc["schema_version"] == 2
 
 
 @pytest.mark.parametrize("mutate", [
-    lambda d: d.update(schema_version=2),
+    lambda d: d.update(schema_version=1),  # a version 2 document that claims version 1
     lambda d: d["object"].pop("sha256"),
     lambda d: d["results"][0].update(contacts=[]),  # found but no contacts
     lambda d: d["results"][0]["quality"].update(force_closure=False),  # found but not FC

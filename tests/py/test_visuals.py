@@ -143,6 +143,20 @@ def test_glb_loads_back_with_expected_nodes(scene, tmp_path):
         assert is_red(marker.visual.material.baseColorFactor[:3])
 
 
+def test_glb_places_the_grasp_where_the_file_placed_the_mesh(scene, tmp_path):
+    # Every node carries the translation from the object frame to the file's coordinates.
+    placed = V.GraspScene(scene.vertices, scene.faces, scene.points, scene.normals, scene.forces,
+                          scene.mu, frame_origin=[0.1, -0.2, 0.3])
+    path = tmp_path / "placed.glb"
+    path.write_bytes(V.glb_bytes(placed))
+    loaded = trimesh.load(path, force="scene")
+    for name in ("object", "contact_0"):
+        transform, geometry = loaded.graph[name]
+        world = trimesh.transform_points(loaded.geometry[geometry].vertices, transform)
+        local = loaded.geometry[geometry].vertices
+        np.testing.assert_allclose(world - local, np.tile([0.1, -0.2, 0.3], (len(local), 1)), atol=1e-6)
+
+
 def test_viewer_html_is_offline_and_embeds_the_mesh(scene):
     page = V.viewer_html([scene, scene], ["power", "precision"], "screwdriver")
     assert not URL.search(page)

@@ -3,7 +3,7 @@
 /// d-dimensional convex hull by QuickHull (Barber, Dobkin, Huhdanpaa 1996), d = 2..8.
 ///
 /// Conventions (docs/conventions.md): a facet is `a . x = b` with unit outward normal `a`,
-/// so `a . x <= b + tolerance` holds for every input point. Facets are simplicial: `d`
+/// so `a . x <= b + result.tolerance` holds for every input point. Facets are simplicial: `d`
 /// vertex indices each, oriented consistently. Degenerate input (rank < d) is not an
 /// error: the result reports the rank, has zero facets and gives an orthonormal basis of
 /// the affine hull.
@@ -27,7 +27,12 @@ namespace grasp_tool {
 /// - a vertex of the simplicial hull whose incident facet normals do not span R^d (up to
 ///   `10 * relative_tolerance`) lies inside a face; such points are dropped and the hull
 ///   rebuilt from the extreme vertices, so a cube grid gives its 8 corners.
-/// Every input point then satisfies `a . x <= b + tol` for every facet.
+/// Near-degenerate input (slivers, folds: points a few tolerances apart or off a common
+/// hyperplane) is checked against every point after the build; when a point is outside, the
+/// hull is rebuilt with a 10x larger tolerance, up to `1e-6 * scale`, and
+/// HullResult::tolerance reports the one used. Every input point then satisfies
+/// `a . x <= b + result.tolerance` for every facet; if no tolerance up to that cap gives a
+/// valid hull, convex_hull() throws std::runtime_error.
 struct HullOptions {
   /// Tolerance relative to the point set's scale: a point is "above" a facet when its
   /// distance exceeds `relative_tolerance * scale`, where scale is the largest absolute
@@ -50,7 +55,9 @@ struct HullResult {
   int dim = 0;             ///< d, the dimension of the input points
   int num_points = 0;      ///< N, the number of input points
   int rank = 0;            ///< dimension of the affine hull of the input, 0..d
-  double tolerance = 0.0;  ///< absolute tolerance used (relative_tolerance * scale)
+  /// Absolute tolerance used: relative_tolerance * scale, or larger (up to 1e-6 * scale)
+  /// when a near-degenerate build was redone.
+  double tolerance = 0.0;
   double volume = 0.0;     ///< d-volume (0 when rank < d or not computed)
 
   /// Indices (into the input columns) of the hull vertices, sorted ascending.

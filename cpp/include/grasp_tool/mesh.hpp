@@ -18,6 +18,7 @@
 #include <Eigen/Core>
 
 #include <stdexcept>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -56,11 +57,26 @@ struct LoadOptions {
 /// throws std::invalid_argument naming the accepted units otherwise.
 double unit_scale(const std::string& unit);
 
+/// The factor applied to a file's numbers and the unit's name, from LoadOptions-style
+/// arguments: the one place where `scale` and `units` are checked and resolved.
+struct UnitScale {
+  double scale = 1.0;       ///< metres per file unit
+  std::string units = "m";  ///< the unit applied ("" when a bare scale factor was given)
+};
+
+/// Resolves `scale` (empty: not given) and `units` (empty: not given): neither gives metres.
+/// @throws std::invalid_argument for both given, a scale that is not finite and > 0, or an
+///         unknown unit; the message starts with `what` (e.g. the file name).
+UnitScale resolve_units(std::optional<double> scale, const std::string& units,
+                        const std::string& what);
+
 /// What validation found and fixed. Counts refer to the input of validate_mesh().
 struct MeshReport {
   bool closed = false;          ///< every edge has exactly two faces, consistently wound
   int welded_vertices = 0;      ///< vertices removed: merged (same position) or unreferenced
-  int degenerate_faces = 0;     ///< zero-area faces removed
+  int degenerate_faces = 0;     ///< faces with a repeated vertex after welding, removed (zero-area
+                                ///< faces with three distinct vertices are kept and only counted
+                                ///< in a warning: they keep the surface closed)
   int duplicate_faces = 0;      ///< faces with the same three vertices as another, removed
   int flipped_faces = 0;        ///< faces re-wound to agree with their neighbours
   int boundary_edges = 0;       ///< edges with one face
@@ -154,6 +170,7 @@ struct ObjectOptions {
   int samples = 2000;           ///< K >= 0
   unsigned long long seed = 0;
   bool even = false;            ///< blue-noise (sample elimination) instead of i.i.d. by area
+  int threads = 0;              ///< OpenMP threads of the sampling; <= 0: all (samples do not depend on it)
 };
 
 /// Assembles a GraspObject from a validated mesh in the file frame: mass properties (warning

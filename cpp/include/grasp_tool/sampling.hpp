@@ -27,6 +27,9 @@ struct SampleOptions {
   std::uint64_t seed = 0;
   SampleMethod method = SampleMethod::random;
   int oversampling = 5;              ///< even only: candidates per output point, >= 2
+  /// OpenMP threads for large samples (>= 50000 points); <= 0: omp_get_max_threads().
+  /// The samples do not depend on it.
+  int threads = 0;
 };
 
 /// K points on the surface of `mesh` (validated, outward winding), in the mesh's frame, with

@@ -71,9 +71,12 @@ class SearchProblem {
   /// @param constraints  gripper constraints (validated: aperture > 0, spacing >= 0,
   ///                     boxes with min <= max, mask of size K).
   /// @param neighbors    k of the kNN graph, >= 1 (clamped to K - 1).
+  /// @param threads      OpenMP threads of the kNN build; <= 0: omp_get_max_threads(). The
+  ///                     graph does not depend on it.
   /// @throws std::invalid_argument naming the argument, the expected and the received value.
   SearchProblem(const GraspProblem& problem, int contacts, GraspType type,
-                const GraspConstraints& constraints = GraspConstraints{}, int neighbors = 12);
+                const GraspConstraints& constraints = GraspConstraints{}, int neighbors = 12,
+                int threads = 0);
 
   const GraspProblem& grasp_problem() const { return problem_; }
   int contacts() const { return contacts_; }
@@ -155,9 +158,10 @@ struct SearchResult {
   /// Paper: the final population; default: the seeding GGL merged with the local optima.
   std::vector<GraspRecord> ggl;
   SearchStats stats;
-  /// Best quality (epsilon or precision) after each generation (paper: entry 0 is the
-  /// initial population, then one per generation) or round (default); NaN before the
-  /// first qualifying grasp.
+  /// Best quality (epsilon or precision) so far, NaN before the first qualifying grasp.
+  /// Paper: entry 0 after the initial population, then one per generation. Default: one
+  /// after the seeding phase, then one per anchor-sweep round and one per round of local
+  /// searches.
   std::vector<double> history;
 };
 
