@@ -434,6 +434,13 @@ std::vector<GraspQuality> evaluate_grasps(const GraspProblem& problem,
 
 ContactQuality evaluate_contacts(const Contacts& c, const WrenchSpaceOptions& options,
                                  GraspWorkspace& ws, EvalMethod method) {
+  ContactQuality out;
+  evaluate_contacts(c, options, ws, out, method);
+  return out;
+}
+
+void evaluate_contacts(const Contacts& c, const WrenchSpaceOptions& options, GraspWorkspace& ws,
+                       ContactQuality& out, EvalMethod method) {
   validate(options);
   const Eigen::Index n = c.positions.cols();
   if (n == 0) detail::fail("positions", "at least one contact (3 x n, n >= 1)", "3 x 0");
@@ -448,9 +455,9 @@ ContactQuality evaluate_contacts(const Contacts& c, const WrenchSpaceOptions& op
     detail::fail("normal_forces", "size " + std::to_string(n), c.normal_forces.size());
   if (c.force_vectors.cols() && c.force_vectors.cols() != n)
     detail::fail("force_vectors", "3 x " + std::to_string(n), "3 x " + std::to_string(c.force_vectors.cols()));
-  ContactQuality out;
+  out.quality = GraspQuality{};
   out.slipping.assign(static_cast<std::size_t>(n), false);
-  out.normal_forces = Eigen::VectorXd::Constant(n, options.f_max);
+  out.normal_forces.setConstant(n, options.f_max);
   for (Eigen::Index i = 0; i < n; ++i) {
     const double mu = c.mu[c.mu.size() == 1 ? 0 : i];
     if (c.normal_forces.size()) {
@@ -488,10 +495,9 @@ ContactQuality evaluate_contacts(const Contacts& c, const WrenchSpaceOptions& op
     out.quality.stage = DecisionStage::Degenerate;
     out.quality.external_ok = !options.has_external_wrench;
     w.points = &w.primitive;
-    return out;
+    return;
   }
   out.quality = evaluate_primitive(options, used, w, ws.stats, method);
-  return out;
 }
 
 int wrench_rank(const Eigen::Ref<const WrenchMatrix>& wrenches, double relative_tolerance) {

@@ -159,6 +159,11 @@ struct ContactQuality {
 ///         normal forces, NaN, or both normal_forces and force_vectors given.
 ContactQuality evaluate_contacts(const Contacts& contacts, const WrenchSpaceOptions& options,
                                  GraspWorkspace& ws, EvalMethod method = EvalMethod::Fast);
+/// Same, into `out`, whose buffers are reused: with the same contact count as the previous
+/// call on `out` and `ws`, and every contact pushing (F_i > 0), nothing is allocated after
+/// warm-up (the live assistance's hot path).
+void evaluate_contacts(const Contacts& contacts, const WrenchSpaceOptions& options,
+                       GraspWorkspace& ws, ContactQuality& out, EvalMethod method = EvalMethod::Fast);
 
 /// Rank of a set of wrenches (linear span), singular values below
 /// relative_tolerance * the largest counted as zero. 0 for an empty or zero set.
