@@ -1,4 +1,4 @@
-"""The `grasp-tool` command: optimize, evaluate, objects.
+"""The `grasp-tool` command: optimize, evaluate, objects, assist.
 
 Exit codes: 0 ok, 1 internal error, 2 bad input or usage, 3 no force-closure grasp found (or,
 for `evaluate`, the given grasp is not force closure). Errors print one line on stderr that
@@ -751,6 +751,38 @@ def _evaluate_table(doc) -> str:
                      + (" (1 = the optimum, > 1 beats it)" if doc["value"] is not None else ""))
     return "\n".join(lines)
 
+
+
+@main.command()
+@click.option("--object", "object_name", metavar="NAME", default=None, help="A built-in object.")
+@click.option("--mesh", type=click.Path(exists=True, dir_okay=False), default=None, help="A mesh file.")
+@click.option("--scale", type=click.FloatRange(min=0.0, min_open=True), default=None,
+              help="Scale factor from the mesh file's coordinates to metres.")
+@click.option("--units", type=click.Choice(UNITS), default=None, help="Unit of the mesh file.")
+@click.option("--target", type=click.Path(exists=True, dir_okay=False), required=True,
+              help="The target grasp: a result.json of `optimize`.")
+@click.option("--grasp", type=click.Choice(GRASPS), default=None,
+              help="Which of the target's results, and the quality scored (default: the target's).")
+@click.option("--mu", type=click.FloatRange(min=0.0), default=None,
+              help="Friction coefficient; selects the target's result (default: the target's).")
+@click.option("--contact-tolerance", type=click.FloatRange(min=0.0, min_open=True), default=0.003,
+              show_default=True, help="Fingertips farther from the mesh (m) are not in contact.")
+@click.option("--log", "log_path", type=click.Path(dir_okay=False, writable=True), default=None,
+              help="Write a session log (JSON Lines: a header, then one record per frame).")
+@click.option("--zmq", "zmq_address", metavar="tcp://127.0.0.1:PORT", default=None,
+              help="Serve over ZeroMQ instead of stdin/stdout (needs the zmq extra).")
+@click.option("--zmq-pattern", type=click.Choice(["rep", "pub"]), default="rep", show_default=True,
+              help="rep: request/reply at the address; pub: frames PULLed at the address, "
+                   "results PUBlished at the next port.")
+def assist(object_name, mesh, scale, units, target, grasp, mu, contact_tolerance, log_path,
+           zmq_address, zmq_pattern):
+    """Live assistance: JSON Lines frames on stdin, one result line per frame on stdout."""
+    from . import assist_stream
+
+    obj, obj_entry = _load_object(mesh, object_name, scale, units, 10, 0)
+    return _library(assist_stream.command, obj, obj_entry, target, grasp=grasp, mu=mu,
+                    contact_tolerance=contact_tolerance, log_path=log_path,
+                    zmq_address=zmq_address, zmq_pattern=zmq_pattern, version=_version())
 
 if __name__ == "__main__":
     main()
