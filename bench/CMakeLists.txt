@@ -25,3 +25,9 @@ endforeach()
 if(GRASP_TOOL_BUILD_TESTS)
   add_test(NAME bench_hull_smoke COMMAND bench_hull --quick --check)
 endif()
+
+# Live assistance (issue 12): per-frame latency of AssistSession::update().
+add_executable(bench_assist bench_assist.cpp)
+target_link_libraries(bench_assist PRIVATE grasp_tool)
+target_compile_definitions(bench_assist PRIVATE GRASP_TOOL_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
+target_compile_options(bench_assist PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra>)

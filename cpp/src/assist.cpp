@@ -27,6 +27,7 @@ struct AssistSession::Buffers {
 namespace {
 
 constexpr std::size_t kMessageCapacity = 512;
+constexpr double kMinRateShare = 0.05;
 
 bool is_power(const AssistOptions& o) { return o.grasp == QualityType::Power; }
 
@@ -66,6 +67,7 @@ AssistSession::AssistSession(const Mesh& mesh, const Eigen::Ref<const Eigen::Mat
   if (!(std::isfinite(o.contact_tolerance) && o.contact_tolerance > 0))
     detail::fail("contact_tolerance", "a finite distance > 0 (m)", o.contact_tolerance);
   if (!(std::isfinite(o.step) && o.step > 0)) detail::fail("step", "a finite distance > 0 (m)", o.step);
+  if (o.step_halvings < 0 || o.step_halvings > 10) detail::fail("step_halvings", "0 .. 10", o.step_halvings);
   if (!o.frame_origin.allFinite()) detail::fail("frame_origin", "finite coordinates", "NaN or Inf");
   const int nt = static_cast<int>(target.cols());
   if (nt < 1 || nt > kMaxFingers)
@@ -390,19 +392,26 @@ void AssistSession::suggest_directions(int k) {
     if (!(wmax > 0)) return;
     gradient_.col(arg / m) = -W.col(arg).head<3>().cross(W.col(arg).tail<3>()) / (rho * wmax);
   }
-  // Tangential part, then a checked step per finger (the others where they are).
+  // Tangential parts; fingers whose first-order rate is below kMinRateShare of the best
+  // finger's are left where they are (no useful advice, and each check costs an evaluation).
+  double best_rate = 0.0;
+  for (int c = 0; c < k; ++c) {
+    const Eigen::Vector3d nrm = f.normals.col(contact_fingers_[static_cast<std::size_t>(c)]);
+    gradient_.col(c) -= gradient_.col(c).dot(nrm) * nrm;
+    best_rate = std::max(best_rate, gradient_.col(c).norm());
+  }
+  // Then a checked step per finger (the others where they are).
   for (int c = 0; c < k; ++c) {
     const int i = contact_fingers_[static_cast<std::size_t>(c)];
     FingerSuggestion& s = f.suggestions[static_cast<std::size_t>(i)];
-    const Eigen::Vector3d nrm = f.normals.col(i);
-    const Eigen::Vector3d g = gradient_.col(c) - gradient_.col(c).dot(nrm) * nrm;
+    const Eigen::Vector3d g = gradient_.col(c);
     const double rate = g.norm();  // quality gain per metre at first order
-    if (!(rate > 1e-12 * q.precision)) continue;
+    if (!(rate > 1e-12 * q.precision && rate >= kMinRateShare * best_rate)) continue;
     const Eigen::Vector3d dir = g / rate;
     b.trial.positions.leftCols(k) = b.placement.positions;
     b.trial.normals.leftCols(k) = b.placement.normals;
     double step = o.step;
-    for (int attempt = 0; attempt < 3; ++attempt, step *= 0.5) {
+    for (int attempt = 0; attempt <= o.step_halvings; ++attempt, step *= 0.5) {
       const SurfacePoint sp = index_.nearest(f.points.col(i) + step * dir);
       b.trial.positions.col(c) = sp.point;
       b.trial.normals.col(c) = sp.normal;

@@ -45,8 +45,11 @@ struct AssistOptions {
   /// A fingertip farther than this from the mesh is not in contact (m), > 0.
   double contact_tolerance = 0.003;
   /// Length of the step along the improvement direction that is checked by re-evaluation
-  /// (m), > 0; halved up to twice when the full step does not improve the quality.
+  /// (m), > 0. Only fingers whose first-order gain rate is at least 5% of the best finger's
+  /// are checked (one evaluation each, per attempt).
   double step = 0.002;
+  /// How often a step that does not improve the quality is halved and re-checked (0..10).
+  int step_halvings = 0;
   /// Number of fingers every frame carries, 1..kMaxFingers; 0: the target's contact count.
   int fingers = 0;
   /// Where the object frame's origin lies in the mesh file's frame (GraspObject::frame_origin):
