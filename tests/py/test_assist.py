@@ -227,6 +227,7 @@ def test_stream_bad_lines_log_round_trip(obj, results, result_json, tmp_path):
              '{"points": [[NaN, 0, 0], [0, 0, 0], [0, 0, 0]], "forces": [1, 1, 1]}',
              json.dumps({"points": [far[0], far[1], target[2].tolist()], "forces": [1, 1, 1]}),
              json.dumps({"points": target.tolist(), "forces": [1, 1, 1], "colour": "red"}),
+             json.dumps({"points": target[:2].tolist(), "forces": [1, 1]}),
              json.dumps(good[1])]
     log = tmp_path / "session.jsonl"
     r = CliRunner().invoke(cli.main, ["assist", "--object", "screwdriver", "--target", str(result_json),
@@ -243,7 +244,8 @@ def test_stream_bad_lines_log_round_trip(obj, results, result_json, tmp_path):
     assert out[6]["error"] == "" and out[6]["force_closure"] is False
     assert "1 finger in contact, force closure needs at least 3" in out[6]["reason"]
     assert "unknown key(s) ['colour']" in out[7]["error"]
-    assert out[8]["error"] == "" and out[8]["contacts"] == 3
+    assert "points: expected 3 x 3 (fingers x xyz, m), got 2 x 3" in out[8]["error"]
+    assert out[9]["error"] == "" and out[9]["contacts"] == 3
     # The log: a header, then one record per line with the input and the very same output.
     header, records = assist_stream.read_log(log)
     assert header["schema"] == assist_stream.LOG_SCHEMA and header["object"]["name"] == "screwdriver"
