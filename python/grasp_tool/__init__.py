@@ -9,6 +9,7 @@ from .quality import grasp_quality, evaluate_grasps, grasp_matrix, ellipsoids, g
 from .objects import load_object, builtin_objects, MeshError
 from .search import optimize
 from .results import read_grasps
+from .assist import AssistSession
 
 __all__ = [
     "__version__",
@@ -23,4 +24,5 @@ __all__ = [
     "MeshError",
     "optimize",
     "read_grasps",
+    "AssistSession",
 ]
