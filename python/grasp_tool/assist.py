@@ -243,6 +243,8 @@ class AssistSession:
         self.target_source = t["source"]
         self.target_contacts = np.array(t["points"], dtype=float)  # as given, before projection
         self.object_name = getattr(obj, "name", None)
+        self.object = obj  # drawn by the live view
+        self._views = []
         self._core = _core.AssistSession(
             np.asarray(obj.vertices, float), np.asarray(obj.faces, np.int32), t["points"],
             self.grasp, self.mu, self.cone_edges, self.f_max, self.torque_scale,
@@ -279,7 +281,21 @@ class AssistSession:
 
     def update(self, points, forces, pose=None, t=None) -> AssistFrame:
         """Score one frame (see the class and docs/assist.md); never raises."""
-        return AssistFrame._from_raw(self.update_raw(points, forces, pose, t))
+        frame = AssistFrame._from_raw(self.update_raw(points, forces, pose, t))
+        for view in self._views:
+            view.publish(frame)  # hands a reference over; never waits for a page
+        return frame
+
+    def serve_view(self, *, host="127.0.0.1", port=0, rate=None, title=None):
+        """Serve a live view of this session in the browser (see :mod:`grasp_tool.live_view`):
+        every later :meth:`update` is shown there. Returns the :class:`LiveView` (its ``url``,
+        ``close()``). Binds 127.0.0.1 unless `host` is given (another host warns)."""
+        from .live_view import DEFAULT_RATE, LiveView
+
+        view = LiveView(self, host=host, port=port, rate=DEFAULT_RATE if rate is None else rate,
+                        title=title or f"grasp-tool live view: {self.object_name or 'object'}")
+        self._views.append(view)
+        return view
 
     def update_raw(self, points, forces, pose=None, t=None) -> dict:
         """Same as update(), as the dict of numpy arrays the C++ session returns."""

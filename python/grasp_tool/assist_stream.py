@@ -197,7 +197,7 @@ def _next_port(address: str) -> str:
 
 def command(obj, obj_entry: dict, target, *, grasp=None, mu=None, contact_tolerance=0.003,
             log_path=None, zmq_address=None, zmq_pattern="rep", version="", stdin=None,
-            stdout=None) -> int:
+            stdout=None, view=False, host="127.0.0.1", port=0) -> int:
     """`grasp-tool assist`: builds the session (ValueError for a bad target), then serves
     stdin/stdout (or ZeroMQ) until the end of input. Returns the exit code 0."""
     import sys
@@ -205,12 +205,19 @@ def command(obj, obj_entry: dict, target, *, grasp=None, mu=None, contact_tolera
     session = AssistSession(obj, str(target), grasp=grasp, mu=mu, contact_tolerance=contact_tolerance)
     head = header(session, obj_entry, str(target), version)
     log = open(log_path, "w", encoding="utf-8") if log_path else None
+    live = None
     try:
+        if view:  # the live view (issue 14): every frame below is shown there
+            live = session.serve_view(host=host, port=port)
+            sys.stderr.write(f"grasp-tool: live view at {live.url}\n")
+            sys.stderr.flush()
         if zmq_address:
             serve_zmq(session, zmq_address, zmq_pattern, log=log, header=head)
         else:
             run(session, stdin or sys.stdin, stdout or sys.stdout, log=log, header=head)
     finally:
+        if live is not None:
+            live.close()
         if log is not None:
             log.close()
     return 0

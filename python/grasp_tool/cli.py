@@ -621,8 +621,8 @@ def _evaluate_table(doc) -> str:
 @click.option("--scale", type=click.FloatRange(min=0.0, min_open=True), default=None,
               help="Scale factor from the mesh file's coordinates to metres.")
 @click.option("--units", type=click.Choice(UNITS), default=None, help="Unit of the mesh file.")
-@click.option("--target", type=click.Path(exists=True, dir_okay=False), required=True,
-              help="The target grasp: a result.json of `optimize`.")
+@click.option("--target", type=click.Path(exists=True, dir_okay=False), default=None,
+              help="The target grasp: a result.json of `optimize` (required unless --replay).")
 @click.option("--grasp", type=click.Choice(GRASPS), default=None,
               help="Which of the target's results, and the quality scored (default: the target's).")
 @click.option("--mu", type=click.FloatRange(min=0.0), default=None,
@@ -636,15 +636,38 @@ def _evaluate_table(doc) -> str:
 @click.option("--zmq-pattern", type=click.Choice(["rep", "pub"]), default="rep", show_default=True,
               help="rep: request/reply at the address; pub: frames PULLed at the address, "
                    "results PUBlished at the next port.")
+@click.option("--view", is_flag=True, help="Show the session live in the browser (prints its URL).")
+@click.option("--host", default="127.0.0.1", show_default=True,
+              help="Interface the live view listens on (another than 127.0.0.1 warns).")
+@click.option("--port", type=click.IntRange(0, 65535), default=0, show_default=True,
+              help="Port of the live view (0: any free port).")
+@click.option("--replay", "replay_path", type=click.Path(exists=True, dir_okay=False), default=None,
+              help="Replay a session log (--log) instead of reading frames, at its recorded speed.")
+@click.option("--speed", type=click.FloatRange(min=0.0), default=1.0, show_default=True,
+              help="Replay speed-up (4: four times faster; 0: as fast as possible).")
 def assist(object_name, mesh, scale, units, target, grasp, mu, contact_tolerance, log_path,
-           zmq_address, zmq_pattern):
+           zmq_address, zmq_pattern, view, host, port, replay_path, speed):
     """Live assistance: JSON Lines frames on stdin, one result line per frame on stdout."""
     from . import assist_stream
 
+    if replay_path is not None:
+        from . import live_view
+
+        if target is not None or log_path or zmq_address:
+            raise click.UsageError("--replay takes the target and parameters from the log: "
+                                   "give no --target, --log or --zmq")
+        obj = None
+        if mesh is not None or object_name is not None:
+            obj, _ = _load_object(mesh, object_name, scale, units, 10, 0)
+        return _library(live_view.replay_command, replay_path, obj=obj, view=view, host=host,
+                        port=port, speed=speed)
+    if target is None:
+        raise click.UsageError("give --target result.json (or --replay LOG)")
     obj, obj_entry = _load_object(mesh, object_name, scale, units, 10, 0)
     return _library(assist_stream.command, obj, obj_entry, target, grasp=grasp, mu=mu,
                     contact_tolerance=contact_tolerance, log_path=log_path,
-                    zmq_address=zmq_address, zmq_pattern=zmq_pattern, version=_version())
+                    zmq_address=zmq_address, zmq_pattern=zmq_pattern, version=_version(),
+                    view=view, host=host, port=port)
 
 if __name__ == "__main__":
     main()
