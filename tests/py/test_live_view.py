@@ -243,3 +243,23 @@ def test_browser_draws_targets_and_follows_a_moving_finger(setup):
 
     if os.environ.get("GRASP_TOOL_SCREENSHOT"):  # docs/assist.md's picture
         Image.fromarray(shots[1].astype(np.uint8)).save(os.environ["GRASP_TOOL_SCREENSHOT"])
+
+
+def test_assist_command_serves_the_view(setup, tmp_path):
+    log, live = make_log(setup, tmp_path, frames=3)
+    target = tmp_path / "result.json"
+    proc = subprocess.Popen([sys.executable, "-m", "grasp_tool.cli", "assist", "--object", "screwdriver",
+                             "--target", str(target), "--view"], stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        line = proc.stderr.readline()
+        assert "live view at http://127.0.0.1:" in line, line
+        url = line.split(" at ", 1)[1].strip()
+        scene = json.loads(urllib.request.urlopen(url + "scene.json", timeout=10).read())
+        assert len(scene["target"]["points"]) == 3
+        frame = {"points": np.asarray(setup[2].target_points).tolist(), "forces": [1, 1, 1]}
+        out, err = proc.communicate(json.dumps(frame) + "\n", timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0, err
+    assert json.loads(out.splitlines()[0])["force_closure"] is True
