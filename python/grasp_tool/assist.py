@@ -133,7 +133,8 @@ def pose_vector(pose) -> Optional[np.ndarray]:
 
 
 def _read_result_json(path) -> dict:
-    """The parsed result.json of ``optimize`` (kept alone: it will become read_grasps)."""
+    """The parsed result.json of ``optimize`` (its rows are checked by _target; a file already
+    read with grasp_tool.read_grasps can be passed as its GraspSpec instead)."""
     try:
         data = json.loads(Path(path).read_text(encoding="utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
@@ -191,6 +192,12 @@ def _target(target, obj, grasp, mu) -> dict:
         out.update(points=np.asarray(best.points, float), grasp=target.grasp, mu=float(target.mu),
                    f_max=float(np.linalg.norm(np.asarray(best.forces, float)[0])))
         return out
+    from .results import GraspSpec
+
+    if isinstance(target, GraspSpec):  # what grasp_tool.read_grasps returns
+        out.update(points=np.asarray(target.points, float), grasp=target.grasp, mu=target.mu,
+                   source=target.source)
+        return out
     if hasattr(target, "points") and hasattr(target, "indices"):  # a Grasp
         target = target.points
     try:
@@ -210,7 +217,8 @@ class AssistSession:
     Parameters
     ----------
     obj: what ``load_object`` returns (mesh, radius, frame_origin in the object frame).
-    target: an ``optimize`` result (or a list of them), a result.json (path or parsed dict),
+    target: an ``optimize`` result (or a list of them), a result.json (path or parsed dict), a
+        ``GraspSpec`` of ``read_grasps``,
         or explicit target contact positions (n, 3) in the object frame (m).
     grasp: "power" or "precision" (default: the target's, else "power"); with several
         results in the target, which one to take.

@@ -98,6 +98,10 @@ def test_target_forms_agree(obj, results, result_json):
     prec = grasp_tool.AssistSession(obj, results, grasp="precision")
     assert prec.grasp == "precision"
     assert prec.target_quality == pytest.approx(results[1].best.precision, rel=1e-9)
+    spec = grasp_tool.read_grasps(result_json, grasp="power")[0]  # the library's reader
+    from_spec = grasp_tool.AssistSession(obj, spec)
+    assert np.allclose(from_spec.target_points, pts, atol=1e-12)
+    assert (from_spec.grasp, from_spec.mu) == ("power", 0.5)
     with pytest.raises(ValueError, match="several results"):
         grasp_tool.AssistSession(obj, result_json)
     with pytest.raises(ValueError, match="no force-closure result"):
