@@ -37,6 +37,7 @@ add_library(grasp_tool STATIC
   cpp/src/search.cpp
   cpp/src/search_paper.cpp
   cpp/src/search_default.cpp
+  cpp/src/contact_regions.cpp
 )
 add_library(grasp_tool::grasp_tool ALIAS grasp_tool)
 target_include_directories(grasp_tool PUBLIC
@@ -60,6 +61,7 @@ if(GRASP_TOOL_BUILD_PYTHON)
     bindings/jacobians.cpp
     bindings/mesh.cpp
     bindings/search.cpp
+    bindings/contact_regions.cpp
   )
   target_link_libraries(_core PRIVATE grasp_tool)
   target_compile_definitions(_core PRIVATE GRASP_TOOL_VERSION="${PROJECT_VERSION}")

@@ -8,4 +8,5 @@ void bind_wrench_space(pybind11::module_& m);
 void bind_jacobians(pybind11::module_& m);
 void bind_mesh(pybind11::module_& m);
 void bind_search(pybind11::module_& m);
+void bind_contact_regions(pybind11::module_& m);
 }  // namespace grasp_tool::bindings

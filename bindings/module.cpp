@@ -12,4 +12,5 @@ PYBIND11_MODULE(_core, m) {
   b::bind_jacobians(m);
   b::bind_mesh(m);
   b::bind_search(m);
+  b::bind_contact_regions(m);
 }

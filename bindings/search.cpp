@@ -4,6 +4,7 @@
 // (the search's master thread) with the GIL re-acquired; a Python exception raised in it
 // (e.g. KeyboardInterrupt) cancels the search and is re-raised here.
 #include "bindings.hpp"
+#include "constraints.hpp"
 
 #include "grasp_tool/search.hpp"
 
@@ -33,22 +34,14 @@ py::dict quality_dict(const GraspQuality& q) {
 
 py::dict run_search(const GraspProblem& problem, int contacts, GraspType type,
                     double max_aperture, double min_spacing,
-                    const std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>>& exclude_boxes,
-                    const std::optional<py::array_t<bool, py::array::c_style | py::array::forcecast>>& allowed,
+                    const ExcludeBoxes& exclude_boxes, const AllowedMask& allowed,
                     int neighbors, SearchStrategy strategy, std::uint64_t seed,
                     std::int64_t max_evaluations, double max_seconds, int threads, int ggl_size,
                     int population, int generations, double mutation_probability,
                     double seed_fraction, int starts, const py::object& progress) {
-  GraspConstraints c;
+  GraspConstraints c = exclusion_constraints(exclude_boxes, allowed);
   c.max_aperture = max_aperture;
   c.min_spacing = min_spacing;
-  for (const auto& b : exclude_boxes) c.exclude.emplace_back(b.first, b.second);
-  if (allowed) {
-    if (allowed->ndim() != 1)
-      throw std::invalid_argument("allowed: expected a 1-D boolean mask, got " +
-                                  std::to_string(allowed->ndim()) + " dimensions");
-    c.allowed.assign(allowed->data(), allowed->data() + allowed->shape(0));
-  }
   SearchOptions o;
   o.strategy = strategy;
   o.seed = seed;

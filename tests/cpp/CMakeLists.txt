@@ -31,3 +31,6 @@ grasp_tool_add_test(test_builtin_objects test_builtin_objects.cpp)
 
 # Search (issue 5)
 grasp_tool_add_test(test_search test_search.cpp)
+
+# Contact regions (issue 20)
+grasp_tool_add_test(test_contact_regions test_contact_regions.cpp)
