@@ -349,11 +349,14 @@ def objects(fmt):
               help="Output folder (default: a new folder grasp-results/NAME-TIMESTAMP).")
 @click.option("--visuals/--no-visuals", default=True, show_default=True,
               help="Write PNG, GLB and HTML visuals besides result.json.")
+@click.option("--regions", type=click.FloatRange(0.0, 1.0, min_open=True), default=None, metavar="FRACTION",
+              help="Add each grasp's contact regions: every choice of one point per finger region keeps "
+                   "force closure and FRACTION of the quality (docs/regions.md; L1 only).")
 @_format_option
 @click.option("--force", is_flag=True, help="Replace files already in the output folder.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar or log lines on stderr.")
 def optimize(mesh, object_name, samples, scale, units, contacts, mu, grasp, strategy, seed, budget,
-             threads, max_aperture, min_spacing, gws, out, visuals, fmt, force, quiet):
+             threads, max_aperture, min_spacing, gws, out, visuals, regions, fmt, force, quiet):
     """Search the optimal force-closure grasp of an object, per grasp type and friction."""
     from . import results as R
 
@@ -362,6 +365,9 @@ def optimize(mesh, object_name, samples, scale, units, contacts, mu, grasp, stra
     name = object_name or Path(mesh or "object").stem
     out_dir = Path(out) if out is not None else _fresh_folder(name)
     _check_object_options(mesh, object_name, scale, units)
+    if regions is not None and gws != "L1":
+        raise InputError("--regions: expected --gws L1 (contact regions are proved for the L1 GWS "
+                         "only), got --gws Linf")
     # Fails before any work when files would clash.
     R.check_output(out_dir, _planned_files(name, grasps, mu, visuals), force)
 
@@ -381,6 +387,11 @@ def optimize(mesh, object_name, samples, scale, units, contacts, mu, grasp, stra
             res = _search(obj, log, contacts=contacts, mu=m, grasp=g, strategy=strategy, seed=seed,
                           budget=budget, threads=threads, constraints=constraints or None, gws=gws)
             entry = _entry(obj, res, g, m, rho)
+            if regions is not None and entry["found"]:
+                from .regions import contact_regions, result_entry
+
+                log(f"contact regions at fraction {regions:g}")
+                entry["regions"] = result_entry(_library(contact_regions, obj, res, fraction=regions))
             found_all &= entry["found"]
             entries.append(entry)
 
@@ -389,6 +400,7 @@ def optimize(mesh, object_name, samples, scale, units, contacts, mu, grasp, stra
         "budget": budget, "threads": threads, "gws": gws, "samples": samples,
         "cone_edges": 8, "f_max": 1.0, "torque_scale": rho,  # the library's defaults
         "constraints": {"max_aperture": max_aperture, "min_spacing": min_spacing},
+        "regions": regions,
     }
     files = {"result": "result.json", "report": None, "viewer": None}
     doc = R.document(object_=obj_entry, parameters=parameters, results=entries, files=files,

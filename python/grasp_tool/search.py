@@ -134,6 +134,9 @@ class OptimizeResult:
     seed: int
     gws: str
     constraints: Constraints = field(default_factory=Constraints)
+    #: What the search used (cone_edges, f_max, torque_scale, external_wrench, neighbors), so
+    #: that contact_regions() evaluates the same wrench space.
+    wrench_options: Optional[dict] = None
 
     @property
     def found(self) -> bool:
@@ -343,6 +346,9 @@ def optimize(obj, *, contacts=3, mu=0.5, grasp="power", strategy="default", seed
                 max_seconds, nthreads, ggl, progress=progress)
             results.append(_result(raw, points, normals, options.f_max, m, t, strategy, n, seed,
                                    gws_label, c))
+            results[-1].wrench_options = {"cone_edges": options.cone_edges, "f_max": options.f_max,
+                                          "torque_scale": float(rho), "external_wrench": w_ext,
+                                          "neighbors": neighbors}
     if len(results) == 1 and not isinstance(mu, (list, tuple, np.ndarray)) and grasp != "both":
         return results[0]
     return results

@@ -32,6 +32,9 @@ COLORS = {
     "cone": (1.0, 0.75, 0.15, 0.35),
     "force": (0.10, 0.30, 0.95, 1.0),
 }
+#: One colour per finger's contact region (optimize --regions), none of them red, amber or blue.
+REGION_COLORS = [(0.10, 0.65, 0.25, 1.0), (0.60, 0.25, 0.75, 1.0), (0.0, 0.70, 0.75, 1.0),
+                 (0.85, 0.30, 0.65, 1.0), (0.45, 0.55, 0.10, 1.0), (0.40, 0.40, 0.40, 1.0)]
 
 #: Viewpoints of the PNG images: direction from the object towards the camera, in the object's
 #: principal frame (x: longest extent, y: middle, z: smallest), so the object fills the image.
@@ -53,6 +56,8 @@ class GraspScene:
     vertices: (V, 3) mesh vertices, faces: (F, 3) triangle indices; points: (n, 3) contact
     positions, normals: (n, 3) inward unit normals, forces: (n, 3) force vectors (N) or (n,)
     normal-force magnitudes; mu: friction coefficient; title and lines: legend text.
+    regions: optional contact regions, one ``(points (k, 3), normals (k, 3))`` pair per finger,
+    drawn as discs of radius ``region_radius`` (m) on the surface in the finger's colour.
     """
 
     vertices: np.ndarray
@@ -63,6 +68,8 @@ class GraspScene:
     mu: float
     title: str = ""
     lines: list[str] = field(default_factory=list)
+    regions: list = field(default_factory=list)
+    region_radius: float = 0.0
 
     def __post_init__(self):
         self.vertices = np.asarray(self.vertices, dtype=float).reshape(-1, 3)
@@ -159,8 +166,27 @@ def _arrow(tip, direction, length, radius, sections=16):
     return verts, np.vstack(faces)
 
 
+def _discs(points, normals, radius, lift, sections=6):
+    """A flat disc per point, facing out of the surface (normals are inward), lifted by `lift`."""
+    points = np.asarray(points, float).reshape(-1, 3)
+    normals = np.asarray(normals, float).reshape(-1, 3)
+    ring = np.linspace(0.0, 2.0 * np.pi, sections, endpoint=False)
+    local = np.vstack([[0.0, 0.0, 0.0], np.stack([np.cos(ring), np.sin(ring), np.zeros(sections)], 1)])
+    verts, faces = [], []
+    i = np.arange(sections)
+    fan = np.stack([np.zeros(sections, int), 1 + i, 1 + (i + 1) % sections], 1)
+    for k, (p, n) in enumerate(zip(points, normals)):
+        out = -n / np.linalg.norm(n)
+        verts.append(radius * local @ _rotation_z_to(out).T + p + lift * out)
+        faces.append(fan + k * (sections + 1))
+    if not verts:
+        return np.zeros((0, 3)), np.zeros((0, 3), int)
+    return np.vstack(verts), np.vstack(faces)
+
+
 def scene_parts(scene: GraspScene) -> list[Part]:
-    """The object, then per contact i: `contact_i` (sphere), `cone_i`, `force_i` (arrow)."""
+    """The object, then per contact i: `contact_i` (sphere), `cone_i`, `force_i` (arrow), then
+    per finger with a contact region `region_i` (discs on the surface)."""
     size = scene.size
     marker = 0.02 * size
     cone_h = 0.12 * size
@@ -177,6 +203,9 @@ def scene_parts(scene: GraspScene) -> list[Part]:
             length = 0.2 * size * max(fn / fmax, 0.15)
             v, fc = _arrow(p - 1.1 * marker * f / fn, f / fn, length, 0.006 * size)
             parts.append(Part(f"force_{i}", "force", v, fc, COLORS["force"]))
+    for i, (pts, nrm) in enumerate(scene.regions):
+        v, fc = _discs(pts, nrm, scene.region_radius or 0.01 * size, 0.002 * size)
+        parts.append(Part(f"region_{i}", "region", v, fc, REGION_COLORS[i % len(REGION_COLORS)]))
     return parts
 
 
@@ -284,6 +313,8 @@ def render_pngs(scene: GraspScene, paths: dict, size=(960, 720)) -> dict:
             _text(legend, line, (8, strip - (k + 1) * font * 1.25), font, (0.0, 0.0, 0.0), bold=k == 0)
         key = [("red: contacts", COLORS["contact"]), ("light red: hidden contact", COLORS["contact_hidden"]),
                ("amber: friction cones", (0.85, 0.55, 0.0)), ("blue: forces", COLORS["force"])]
+        if scene.regions:
+            key.append(("green, purple, cyan: finger regions", REGION_COLORS[0]))
         for k, (label, rgba) in enumerate(key):
             _text(legend, label, (width - 8, strip - (k + 1) * font * 1.25), font, rgba[:3], right=True)
 
@@ -401,7 +432,7 @@ def glb_bytes(scene: GraspScene) -> bytes:
         rgba = [float(c) for c in part.color]
         material = PBRMaterial(
             name=part.kind, baseColorFactor=rgba, metallicFactor=0.0, roughnessFactor=0.7,
-            alphaMode="BLEND" if rgba[3] < 1.0 else "OPAQUE", doubleSided=part.kind == "cone",
+            alphaMode="BLEND" if rgba[3] < 1.0 else "OPAQUE", doubleSided=part.kind in ("cone", "region"),
         )
         mesh = trimesh.Trimesh(part.vertices, part.faces, process=False)
         mesh.visual = trimesh.visual.TextureVisuals(material=material)
@@ -452,10 +483,19 @@ def scene_from_entry(obj, entry: dict, object_name: str) -> GraspScene:
     lines = [f"{q['metric']} = {q['value']:.6g} ({q['better']} is better), force closure: "
              f"{'yes' if q['force_closure'] else 'no'}",
              f"{len(c)} contacts; {entry['stats']['evaluations']} grasps evaluated"]
+    regions, radius = [], 0.0
+    if entry.get("regions"):
+        r = entry["regions"]
+        samples = obj.samples
+        regions = [(samples.points[f["samples"]], samples.normals[f["samples"]]) for f in r["fingers"]]
+        radius = 0.6 * float(np.sqrt(obj.area / len(samples.points)))  # about half the spacing
+        lines.append(f"regions at fraction {r['fraction']:g}: "
+                     + ", ".join(f"{1e4 * f['area']:.2f}" for f in r["fingers"]) + " cm^2")
     return GraspScene(
         obj.vertices, obj.faces, [k["position"] for k in c], [k["normal"] for k in c],
         [k["force"] for k in c], entry["mu"],
-        title=f"{object_name}: {entry['grasp']} grasp, mu {entry['mu']:g}", lines=lines)
+        title=f"{object_name}: {entry['grasp']} grasp, mu {entry['mu']:g}", lines=lines,
+        regions=regions, region_radius=radius)
 
 
 def write_visuals(out_dir, obj, doc: dict, stems: dict, views=DEFAULT_VIEWS, size=(960, 720)) -> None:
@@ -522,6 +562,14 @@ def report_html(doc: dict) -> str:
         glb = r["visuals"].get("glb")
         links = f"<p>3-D scene: <a href='{e(glb)}'>{e(glb)}</a> (glTF)</p>" if glb else ""
         q = r["quality"]
+        reg = r.get("regions")
+        if reg:
+            links += (f"<p>Contact regions (fraction {reg['fraction']:g}, docs/regions.md): areas "
+                      + ", ".join(f"{1e4 * f['area']:.2f}" for f in reg["fingers"]) + " cm^2 ("
+                      + ", ".join(str(len(f["samples"])) for f in reg["fingers"]) + " samples); every choice "
+                      f"of one point per region keeps force closure with epsilon &ge; {_fmt(reg['epsilon_floor'])}"
+                      + (f" and precision &le; {_fmt(reg['precision_ceiling'])}" if reg["precision_ceiling"] else "")
+                      + ".</p>")
         sections.append(
             head + f"<p><b>{e(q['metric'])} = {_fmt(q['value'])}</b> ({e(q['better'])} is better), force closure.</p>"
             + f"<div class=imgs>{imgs}</div>"
