@@ -152,7 +152,8 @@ def contact_regions(obj, grasp, *, fraction=0.5, mu=None, gws=None, grasp_type=N
 
     grasp: what ``optimize`` returns (an OptimizeResult: its mu, type, GWS, options and
         constraints are used), its ``.best`` (a Grasp), a result.json ``results`` entry, or
-        explicit sample indices (n,) into ``obj.samples``.
+        explicit sample indices (n,) into ``obj.samples``. For an entry or indices, ``obj``
+        must hold the run's sample (the same ``samples`` and ``seed`` of ``load_object``).
     fraction: required share of the grasp's quality, in (0, 1].
     mu, gws, grasp_type ("power"/"precision"): override (or, for indices and a Grasp, give)
         what the grasp says; defaults mu 0.5, "L1", "power". Only the L1 GWS is supported
