@@ -30,12 +30,12 @@ std::string label(const Case& c) {
          std::to_string(c.mu);
 }
 
-const gt::GraspObject& object(const std::string& name) {
-  static std::map<std::string, gt::GraspObject> cache;
-  auto it = cache.find(name);
+const gt::GraspObject& object(const std::string& name, int samples = 2000) {
+  static std::map<std::pair<std::string, int>, gt::GraspObject> cache;
+  auto it = cache.find({name, samples});
   if (it != cache.end()) return it->second;
   gt::ObjectOptions oo;
-  oo.samples = 2000;
+  oo.samples = samples;
   oo.seed = 3;
   gt::GraspObject o;
   if (gt::is_builtin_object(name)) {
@@ -44,7 +44,7 @@ const gt::GraspObject& object(const std::string& name) {
     gt::LoadedMesh lm = gt::load_mesh(kYcb + "/" + name + ".stl");
     o = gt::make_object(std::move(lm.mesh), std::move(lm.report), name, oo);
   }
-  return cache.emplace(name, std::move(o)).first->second;
+  return cache.emplace(std::make_pair(name, samples), std::move(o)).first->second;
 }
 
 gt::SearchProblem search_problem(const gt::GraspObject& o, double mu, gt::GraspType type,
@@ -211,6 +211,22 @@ TEST(ContactRegions, NestedInTheFractionAndShrinkingNearOne) {
     }
     check_guarantee(sp, r.back(), label(c) + " fraction 0.999");
   }
+}
+
+TEST(ContactRegions, ManyChoicesAreCheckedAtRandom) {
+  // 10000 samples: more than 1e6 choices, so check_guarantee draws 1e5 of them.
+  const gt::SearchProblem sp = search_problem(object("hammer", 10000), 0.5, gt::GraspType::Power);
+  const std::vector<int> grasp = best_grasp(sp);
+  gt::RegionOptions ro;
+  ro.fraction = 0.2;
+  const gt::ContactRegionsResult r = gt::contact_regions(sp, grasp, ro);
+  double product = 1;
+  for (const auto& g : r.regions) {
+    check_connected(sp, g, "hammer 10000 samples");
+    product *= static_cast<double>(g.samples.size());
+  }
+  EXPECT_GT(product, 1e6);
+  EXPECT_EQ(check_guarantee(sp, r, "hammer 10000 samples"), 100000);
 }
 
 TEST(ContactRegions, HausdorffBaselineLiesInsideTheZones) {
