@@ -42,6 +42,7 @@ add_library(grasp_tool STATIC
   cpp/src/facet_weights.cpp
   cpp/src/facet_weights.hpp
   cpp/src/assist.cpp
+  cpp/src/contact_regions.cpp
 )
 add_library(grasp_tool::grasp_tool ALIAS grasp_tool)
 target_include_directories(grasp_tool PUBLIC
@@ -66,6 +67,7 @@ if(GRASP_TOOL_BUILD_PYTHON)
     bindings/mesh.cpp
     bindings/search.cpp
     bindings/assist.cpp
+    bindings/contact_regions.cpp
   )
   target_link_libraries(_core PRIVATE grasp_tool)
   target_compile_definitions(_core PRIVATE GRASP_TOOL_VERSION="${PROJECT_VERSION}")

@@ -10,6 +10,7 @@ from .objects import load_object, builtin_objects, MeshError
 from .search import optimize
 from .results import read_grasps
 from .assist import AssistSession
+from .regions import contact_regions
 
 __all__ = [
     "__version__",
@@ -25,4 +26,5 @@ __all__ = [
     "optimize",
     "read_grasps",
     "AssistSession",
+    "contact_regions",
 ]

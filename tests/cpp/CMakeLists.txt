@@ -34,3 +34,5 @@ grasp_tool_add_test(test_search test_search.cpp)
 
 # Live assistance (issue 12)
 grasp_tool_add_test(test_assist test_assist.cpp)
+# Contact regions (issue 20)
+grasp_tool_add_test(test_contact_regions test_contact_regions.cpp)
