@@ -223,7 +223,7 @@ def contact_regions(obj, grasp, *, fraction=0.5, mu=None, gws=None, grasp_type=N
 
 
 def result_entry(cr: ContactRegions) -> dict:
-    """The ``regions`` member of a result.json ``results`` entry (schema result-1.json)."""
+    """The ``regions`` member of a result.json ``results`` entry (schema result-2.json)."""
     ceiling = cr.precision_ceiling
     return {
         "fraction": cr.fraction, "method": cr.method, "epsilon_floor": float(cr.epsilon_floor),
