@@ -5,6 +5,7 @@
 
 #include "grasp_tool/builtin_objects.hpp"
 #include "grasp_tool/mesh.hpp"
+#include "grasp_tool/mesh_io.hpp"
 #include "grasp_tool/sampling.hpp"
 
 #include <pybind11/numpy.h>
@@ -156,6 +157,10 @@ void bind_mesh(py::module_& m) {
       },
       py::arg("name"), py::arg("samples"), py::arg("seed"), py::arg("density"), py::arg("mass"),
       py::arg("even"));
+
+  m.def("mesh_reader_path", &mesh_reader_path,
+        "The reader executable isolated mesh reads start (next to this module), or '' when "
+        "none is found.");
 
   m.def("_builtin_objects", [] {
     py::list out;

@@ -1,22 +1,22 @@
-// Reading mesh files through assimp: every mesh of the scene with its node transform, welded
-// and validated afterwards (mesh_validate.cpp). Works with assimp 5.2 (Debian 12) and 5.4
-// (Debian 13): only API present in both is used. assimp runs in a forked child (POSIX) so
-// that a crash or hang on a corrupt file becomes a MeshError.
-#include "grasp_tool/mesh.hpp"
+// load_mesh: file checks, then assimp (mesh_scene.cpp) either in this process or, isolated, in
+// the reader executable grasp_tool_mesh_reader (mesh_reader_main.cpp) started with
+// posix_spawn. assimp can crash or hang on corrupt files (found here: a segfault on a
+// truncated binary PLY, an assertion abort in its triangulation on a truncated OFF, an endless
+// loop on a PLY header without end_header); in the reader that becomes a MeshError. The
+// reader is a separate executable because after a fork in a process with other threads
+// (OpenMP's pool, the host's) POSIX allows the child only async-signal-safe calls until it
+// execs: running assimp there could deadlock on a lock another thread held.
+#include "grasp_tool/mesh_io.hpp"
 
-#include "mesh_weld.hpp"
+#include "mesh_reply.hpp"
+#include "mesh_scene.hpp"
 
-#include <assimp/Importer.hpp>
-#include <assimp/config.h>
-#include <assimp/postprocess.h>
-#include <assimp/scene.h>
-
-#include <Eigen/Core>
-#include <Eigen/LU>
-
+#include <dlfcn.h>
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <spawn.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -25,12 +25,15 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <limits>
+#include <stdexcept>
 #include <system_error>
 #include <vector>
+
+extern char** environ;
 
 namespace grasp_tool {
 namespace {
@@ -39,59 +42,6 @@ namespace fs = std::filesystem;
 
 [[noreturn]] void fail(const std::string& path, const std::string& what) {
   throw MeshError(path + ": " + what);
-}
-
-Eigen::Matrix4d to_eigen(const aiMatrix4x4& m) {
-  Eigen::Matrix4d r;
-  r << m.a1, m.a2, m.a3, m.a4, m.b1, m.b2, m.b3, m.b4, m.c1, m.c2, m.c3, m.c4, m.d1, m.d2,
-      m.d3, m.d4;
-  return r;
-}
-
-// Counts what the scene holds below `node` so the arrays are allocated once.
-void count(const aiScene& scene, const aiNode& node, long& nv, long& nf) {
-  for (unsigned i = 0; i < node.mNumMeshes; ++i) {
-    if (node.mMeshes[i] >= scene.mNumMeshes) continue;
-    const aiMesh& mesh = *scene.mMeshes[node.mMeshes[i]];
-    nv += mesh.mNumVertices;
-    nf += mesh.mNumFaces;
-  }
-  for (unsigned c = 0; c < node.mNumChildren; ++c)
-    if (node.mChildren[c]) count(scene, *node.mChildren[c], nv, nf);
-}
-
-// Appends the triangles of every mesh below `node`, transformed by the accumulated node
-// transform. Points and lines are skipped; indices are checked (a malformed file must not
-// make us read out of bounds).
-void collect(const aiScene& scene, const aiNode& node, const Eigen::Matrix4d& parent,
-             const std::string& path, Mesh& out, long& nv, long& nf, int depth) {
-  if (depth > 1000) fail(path, "scene graph deeper than 1000 nodes (a cycle?)");
-  const Eigen::Matrix4d T = parent * to_eigen(node.mTransformation);
-  const Eigen::Matrix3d A = T.topLeftCorner<3, 3>();
-  const Eigen::Vector3d b = T.topRightCorner<3, 1>();
-  const bool mirrored = A.determinant() < 0;  // a reflection flips the winding
-  for (unsigned i = 0; i < node.mNumMeshes; ++i) {
-    if (node.mMeshes[i] >= scene.mNumMeshes) fail(path, "a node refers to a missing mesh");
-    const aiMesh& mesh = *scene.mMeshes[node.mMeshes[i]];
-    const long base = nv;
-    for (unsigned v = 0; v < mesh.mNumVertices; ++v) {
-      const aiVector3D& p = mesh.mVertices[v];
-      out.V.col(nv++) = A * Eigen::Vector3d(p.x, p.y, p.z) + b;
-    }
-    for (unsigned f = 0; f < mesh.mNumFaces; ++f) {
-      const aiFace& face = mesh.mFaces[f];
-      if (face.mNumIndices != 3) continue;
-      int idx[3];
-      for (int k = 0; k < 3; ++k) {
-        if (face.mIndices[k] >= mesh.mNumVertices) fail(path, "a face index is out of range");
-        idx[k] = static_cast<int>(base + face.mIndices[k]);
-      }
-      if (mirrored) std::swap(idx[1], idx[2]);
-      out.F.col(nf++) << idx[0], idx[1], idx[2];
-    }
-  }
-  for (unsigned c = 0; c < node.mNumChildren; ++c)
-    if (node.mChildren[c]) collect(scene, *node.mChildren[c], T, path, out, nv, nf, depth + 1);
 }
 
 // A binary STL is an 80-byte header, a triangle count n and 50 bytes per triangle. assimp
@@ -131,116 +81,81 @@ void check_ply_header(const std::string& path, std::uintmax_t size) {
                    std::to_string(head.size()) + " bytes (truncated or not a PLY file)");
 }
 
-// Everything assimp does: the scene's triangles with node transforms, one vertex per
-// assimp vertex (welding comes later).
-Mesh read_scene(const std::string& path, const std::string& ext) {
-  Assimp::Importer importer;
-  // Keep the axes of the file (docs/conventions.md: "axes as in the mesh file").
-  importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
-  // Only positions are needed: dropping the rest keeps assimp from doing work on them.
-  importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS,
-                              aiComponent_NORMALS | aiComponent_TANGENTS_AND_BITANGENTS |
-                                  aiComponent_COLORS | aiComponent_TEXCOORDS |
-                                  aiComponent_BONEWEIGHTS | aiComponent_ANIMATIONS |
-                                  aiComponent_TEXTURES | aiComponent_LIGHTS |
-                                  aiComponent_CAMERAS | aiComponent_MATERIALS);
-  // Welding by position is ours (validate_mesh), across meshes too; assimp only triangulates.
-  const aiScene* scene =
-      importer.ReadFile(path, aiProcess_Triangulate | aiProcess_RemoveComponent);
-  if (!scene) {
-    std::string why = importer.GetErrorString();
-    if (why.empty()) why = "unknown reason";
-    fail(path, "cannot be read as '" + ext + "' (assimp: " + why + ")");
+// Where the reader may be, in order (mesh_reader_path()). The folder of the binary holding
+// this code comes first, so an installed or relocated copy finds its own reader; the baked
+// paths (configured install prefix, build tree) come from CMakeLists.txt.
+std::vector<std::string> reader_candidates() {
+  const std::string name = GRASP_TOOL_MESH_READER_NAME;
+  std::vector<std::string> out;
+  Dl_info info{};
+  std::string self;
+  if (::dladdr(reinterpret_cast<void*>(&reader_candidates), &info) && info.dli_fname &&
+      info.dli_fname[0] == '/')
+    self = info.dli_fname;  // a shared library or the Python module
+  else {
+    std::error_code ec;
+    self = fs::read_symlink("/proc/self/exe", ec).string();  // linked into the program
   }
-  if (!scene->mRootNode) fail(path, "the file holds no scene");
-
-  long nv = 0, nf = 0;
-  count(*scene, *scene->mRootNode, nv, nf);
-  if (nv > std::numeric_limits<int>::max() / 2 || nf > std::numeric_limits<int>::max() / 2)
-    fail(path, "too many vertices or faces for 32-bit indices");
-  Mesh mesh;
-  mesh.V.resize(3, nv);
-  mesh.F.resize(3, nf);
-  long v = 0, f = 0;
-  collect(*scene, *scene->mRootNode, Eigen::Matrix4d::Identity(), path, mesh, v, f, 0);
-  mesh.V.conservativeResize(3, v);
-  mesh.F.conservativeResize(3, f);
-  if (f == 0)
-    fail(path, "holds no triangles (" + std::to_string(scene->mNumMeshes) +
-                   " meshes, none with faces of three or more vertices)");
-  return mesh;
+  if (!self.empty()) {
+    const fs::path dir = fs::path(self).parent_path();
+    out.push_back((dir / name).string());
+    out.push_back((dir / GRASP_TOOL_MESH_READER_FROM_LIBDIR / name).lexically_normal().string());
+  }
+  out.push_back(GRASP_TOOL_MESH_READER_INSTALLED);
+  out.push_back(GRASP_TOOL_MESH_READER_BUILD);
+  return out;
 }
 
-// assimp can crash or hang on corrupt files (found here: a segfault on a truncated binary
-// PLY, an assertion abort in its triangulation on a truncated OFF, an endless loop on a PLY
-// header without end_header). So it runs in a forked child that only reads the file and
-// sends the arrays back through a pipe; the parent turns a crash, a hang or a garbled reply
-// into a MeshError. The child touches no Python state and leaves with _exit.
-bool write_all(int fd, const void* data, std::size_t n) {
-  const char* p = static_cast<const char*>(data);
-  while (n > 0) {
-    const ssize_t w = ::write(fd, p, n);
-    if (w < 0 && errno == EINTR) continue;
-    if (w <= 0) return false;
-    p += w;
-    n -= static_cast<std::size_t>(w);
-  }
-  return true;
+bool is_executable_file(const std::string& p) {
+  struct stat st {};
+  return ::stat(p.c_str(), &st) == 0 && S_ISREG(st.st_mode) && ::access(p.c_str(), X_OK) == 0;
 }
 
-[[noreturn]] void child_main(int fd, const std::string& path, const std::string& ext) {
-  std::uint8_t status = 1;
-  std::string message;
-  Mesh mesh;
-  std::int64_t welded = 0;
-  try {
-    mesh = read_scene(path, ext);
-    welded = detail::weld_vertices(mesh);  // a third of the data to send for STL
-    status = 0;
-  } catch (const std::exception& e) {
-    message = e.what();
-  } catch (...) {
-    message = path + ": the mesh reader failed with an unknown exception";
-  }
-  bool ok = write_all(fd, &status, 1);
-  if (status == 0) {
-    const std::int64_t nv = mesh.V.cols(), nf = mesh.F.cols();
-    ok = ok && write_all(fd, &welded, sizeof welded) && write_all(fd, &nv, sizeof nv) &&
-         write_all(fd, &nf, sizeof nf) &&
-         write_all(fd, mesh.V.data(), sizeof(double) * 3 * nv) &&
-         write_all(fd, mesh.F.data(), sizeof(int) * 3 * nf);
-  } else {
-    const std::uint64_t n = message.size();
-    ok = ok && write_all(fd, &n, sizeof n) && write_all(fd, message.data(), n);
-  }
-  ::_exit(ok ? 0 : 3);
+[[noreturn]] void cannot_start(const std::string& path, const std::string& why) {
+  throw std::runtime_error(path + ": cannot read the file in isolation: " + why +
+                           " (set LoadOptions::reader or the environment variable "
+                           "GRASP_TOOL_MESH_READER to grasp_tool_mesh_reader, or read "
+                           "in-process with isolate = false)");
 }
 
-// The scene read in this process, welded; `welded` gets the number of merged vertices.
-Mesh read_welded(const std::string& path, const std::string& ext, int& welded) {
-  Mesh mesh = read_scene(path, ext);
-  welded = detail::weld_vertices(mesh);
-  return mesh;
-}
-
+// Starts `reader PATH EXT` with its stdout on a pipe, collects the reply until EOF or the
+// deadline, and turns a crash, a hang or a garbled reply into a MeshError.
 Mesh read_isolated(const std::string& path, const std::string& ext, double timeout,
-                   int& welded) {
+                   const std::string& reader) {
   int fds[2];
-  if (::pipe(fds) != 0) return read_welded(path, ext, welded);  // no isolation possible
+  // Close-on-exec: a reader started by another thread at the same time must not inherit
+  // our write end, or our EOF would wait for it.
+  if (::pipe2(fds, O_CLOEXEC) != 0) cannot_start(path, std::string("pipe: ") + strerror(errno));
 #ifdef F_SETPIPE_SZ
   ::fcntl(fds[0], F_SETPIPE_SZ, 1 << 20);  // fewer wake-ups for a large reply
 #endif
-  const pid_t pid = ::fork();
-  if (pid < 0) {
-    ::close(fds[0]);
-    ::close(fds[1]);
-    return read_welded(path, ext, welded);
-  }
-  if (pid == 0) {
-    ::close(fds[0]);
-    child_main(fds[1], path, ext);
-  }
+  posix_spawn_file_actions_t actions;
+  posix_spawnattr_t attr;
+  ::posix_spawn_file_actions_init(&actions);
+  ::posix_spawn_file_actions_adddup2(&actions, fds[1], STDOUT_FILENO);
+  ::posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+  ::posix_spawnattr_init(&attr);
+  // The host may block or catch signals in this thread; the reader starts with defaults.
+  sigset_t none, all;
+  sigemptyset(&none);
+  sigfillset(&all);
+  sigdelset(&all, SIGKILL);
+  sigdelset(&all, SIGSTOP);
+  ::posix_spawnattr_setsigmask(&attr, &none);
+  ::posix_spawnattr_setsigdefault(&attr, &all);
+  ::posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGMASK | POSIX_SPAWN_SETSIGDEF);
+  std::string arg0 = reader, arg1 = path, arg2 = ext;
+  char* argv[] = {arg0.data(), arg1.data(), arg2.data(), nullptr};
+  pid_t pid = -1;
+  const int rc = ::posix_spawn(&pid, reader.c_str(), &actions, &attr, argv, environ);
+  ::posix_spawn_file_actions_destroy(&actions);
+  ::posix_spawnattr_destroy(&attr);
   ::close(fds[1]);
+  if (rc != 0) {
+    ::close(fds[0]);
+    cannot_start(path, "cannot start the reader '" + reader + "' (" + strerror(rc) + ")");
+  }
+
   std::vector<char> buf;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout);
   bool timed_out = false;
@@ -259,7 +174,7 @@ Mesh read_isolated(const std::string& path, const std::string& ext, double timeo
     if (r == 0) continue;
     const ssize_t n = ::read(fds[0], chunk, sizeof chunk);
     if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) break;  // EOF: the child is done (or dead)
+    if (n <= 0) break;  // EOF: the reader is done (or dead)
     buf.insert(buf.end(), chunk, chunk + n);
   }
   ::close(fds[0]);
@@ -276,41 +191,20 @@ Mesh read_isolated(const std::string& path, const std::string& ext, double timeo
     fail(path, std::string("the mesh reader (assimp) crashed on this file (signal ") +
                    std::to_string(WTERMSIG(wstatus)) + ", " + strsignal(WTERMSIG(wstatus)) +
                    "): it is probably truncated or corrupt");
-
-  // Parse the reply.
-  std::size_t at = 0;
-  auto take = [&](void* out, std::size_t n) {
-    if (buf.size() - at < n) fail(path, "the mesh reader stopped before sending the mesh");
-    std::memcpy(out, buf.data() + at, n);
-    at += n;
-  };
-  std::uint8_t status = 0;
-  take(&status, 1);
-  if (status != 0) {
-    std::uint64_t n = 0;
-    take(&n, sizeof n);
-    if (n > buf.size()) fail(path, "the mesh reader sent a garbled error");
-    std::string message(n, '\0');
-    take(message.data(), n);
-    throw MeshError(message);
-  }
-  std::int64_t nv = 0, nf = 0, merged = 0;
-  take(&merged, sizeof merged);
-  welded = static_cast<int>(merged);
-  take(&nv, sizeof nv);
-  take(&nf, sizeof nf);
-  if (nv < 0 || nf < 0 || static_cast<std::uint64_t>(nv) > buf.size() ||
-      static_cast<std::uint64_t>(nf) > buf.size())
-    fail(path, "the mesh reader sent garbled sizes");
-  Mesh mesh;
-  mesh.V.resize(3, nv);
-  mesh.F.resize(3, nf);
-  take(mesh.V.data(), sizeof(double) * 3 * static_cast<std::size_t>(nv));
-  take(mesh.F.data(), sizeof(int) * 3 * static_cast<std::size_t>(nf));
-  return mesh;
+  return detail::parse_mesh_reply(buf, path);
 }
 
 }  // namespace
+
+std::string mesh_reader_path() {
+  if (const char* env = std::getenv("GRASP_TOOL_MESH_READER"); env && *env) return env;
+  static const std::string found = [] {
+    for (const std::string& c : reader_candidates())
+      if (is_executable_file(c)) return c;
+    return std::string();
+  }();
+  return found;
+}
 
 LoadedMesh load_mesh(const std::string& path, const LoadOptions& options) {
   LoadedMesh result;
@@ -351,18 +245,23 @@ LoadedMesh load_mesh(const std::string& path, const LoadOptions& options) {
   if (ext == ".ply") check_ply_header(path, size);
 
   if (ext.empty()) fail(path, "has no file extension, so its format is unknown");
-  {
-    Assimp::Importer importer;
-    if (!importer.IsExtensionSupported(ext))
-      fail(path, "unknown mesh format '" + ext +
-                     "' (assimp reads e.g. .obj .stl .ply .off .glb .gltf .dae .3mf .fbx)");
-  }
+  if (!detail::scene_extension_supported(ext))
+    fail(path, "unknown mesh format '" + ext +
+                   "' (assimp reads e.g. .obj .stl .ply .off .glb .gltf .dae .3mf .fbx)");
   if (!(options.timeout > 0.0))
     throw std::invalid_argument("load_mesh: timeout must be > 0 s, got " +
                                 std::to_string(options.timeout));
-  int welded = 0;
-  result.mesh = options.isolate && !trusted ? read_isolated(path, ext, options.timeout, welded)
-                                            : read_welded(path, ext, welded);
+  if (options.isolate && !trusted) {
+    std::string reader = options.reader.empty() ? mesh_reader_path() : options.reader;
+    if (reader.empty()) {
+      std::string looked;
+      for (const std::string& c : reader_candidates()) looked += (looked.empty() ? "" : ", ") + c;
+      cannot_start(path, "the reader executable was not found (looked for " + looked + ")");
+    }
+    result.mesh = read_isolated(path, ext, options.timeout, reader);
+  } else {
+    result.mesh = detail::read_scene(path, ext);
+  }
 
   if (!result.mesh.V.allFinite()) {
     long bad = 0;
@@ -371,8 +270,7 @@ LoadedMesh load_mesh(const std::string& path, const LoadOptions& options) {
     fail(path, "vertex " + std::to_string(bad) + " has a non-finite coordinate (NaN or Inf)");
   }
   result.mesh.V *= result.scale;
-  result.report = validate_mesh(result.mesh, path);
-  result.report.welded_vertices += welded;
+  result.report = validate_mesh(result.mesh, path);  // welds by position, in metres
   check_size(result.mesh, result.scale, result.report.warnings);
   return result;
 }

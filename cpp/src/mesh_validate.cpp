@@ -3,8 +3,6 @@
 // edges. Each step is linear or n log n; nothing here depends on the file format.
 #include "grasp_tool/mesh.hpp"
 
-#include "mesh_weld.hpp"
-
 #include <Eigen/Geometry>
 
 #include <algorithm>
@@ -119,25 +117,6 @@ std::string plural(long n, const char* one, const char* many) {
 }
 
 }  // namespace
-
-int detail::weld_vertices(Mesh& mesh) {
-  std::vector<int> remap;
-  weld_by_position(mesh.V, remap);
-  const Eigen::Index nv0 = mesh.V.cols();
-  std::vector<int> newid(nv0, -1);
-  for (Eigen::Index f = 0; f < mesh.F.cols(); ++f)
-    for (int k = 0; k < 3; ++k) newid[remap[mesh.F(k, f)]] = 0;
-  int nv = 0;
-  for (Eigen::Index v = 0; v < nv0; ++v)
-    if (newid[v] == 0) newid[v] = nv++;
-  Eigen::Matrix3Xd V(3, nv);
-  for (Eigen::Index v = 0; v < nv0; ++v)
-    if (newid[v] >= 0) V.col(newid[v]) = mesh.V.col(v);
-  for (Eigen::Index f = 0; f < mesh.F.cols(); ++f)
-    for (int k = 0; k < 3; ++k) mesh.F(k, f) = newid[remap[mesh.F(k, f)]];
-  mesh.V = std::move(V);
-  return static_cast<int>(nv0 - nv);
-}
 
 MeshReport validate_mesh(Mesh& mesh, const std::string& name) {
   MeshReport rep;

@@ -15,9 +15,12 @@ endfunction()
 
 # Hull (issue 2). The CGAL comparison lives in its own translation unit: CGAL compiles slowly.
 grasp_tool_add_test(test_hull test_hull.cpp)
-find_package(CGAL REQUIRED)
-grasp_tool_add_test(test_hull_cgal test_hull_cgal.cpp)
-target_link_libraries(test_hull_cgal PRIVATE CGAL::CGAL)
+option(GRASP_TOOL_TEST_CGAL "Also the CGAL comparison test (slow to compile)" ON)
+if(GRASP_TOOL_TEST_CGAL)
+  find_package(CGAL REQUIRED)
+  grasp_tool_add_test(test_hull_cgal test_hull_cgal.cpp)
+  target_link_libraries(test_hull_cgal PRIVATE CGAL::CGAL)
+endif()
 
 # Grasp analysis (issue 3)
 grasp_tool_add_test(test_wrench_space test_wrench_space.cpp)
@@ -28,6 +31,10 @@ grasp_tool_add_test(test_jacobians test_jacobians.cpp)
 grasp_tool_add_test(test_mesh test_mesh.cpp)
 grasp_tool_add_test(test_sampling test_sampling.cpp)
 grasp_tool_add_test(test_builtin_objects test_builtin_objects.cpp)
+
+# The isolated mesh reader (issue 13)
+grasp_tool_add_test(test_mesh_reader test_mesh_reader.cpp)
+set_tests_properties(test_mesh_reader PROPERTIES TIMEOUT 300)
 
 # Search (issue 5)
 grasp_tool_add_test(test_search test_search.cpp)

@@ -1,6 +1,7 @@
 // Mesh validation, loading and mass properties against closed forms (boxes, regular prisms)
 // and the YCB test scans.
 #include "grasp_tool/mesh.hpp"
+#include "grasp_tool/mesh_io.hpp"
 
 #include <gtest/gtest.h>
 

@@ -4,6 +4,7 @@
 /// consistently outward-wound triangle meshes in metres. Dimensions are in docs/objects.md
 /// and in the descriptions returned here.
 
+#include "grasp_tool/export.hpp"
 #include "grasp_tool/mesh.hpp"
 
 #include <string>
@@ -19,16 +20,17 @@ struct BuiltinInfo {
 };
 
 /// The built-ins, in a fixed order.
-const std::vector<BuiltinInfo>& builtin_objects();
+GRASP_TOOL_API const std::vector<BuiltinInfo>& builtin_objects();
 
 /// True when `name` (exact, lower case) is a built-in.
-bool is_builtin_object(const std::string& name);
+GRASP_TOOL_API bool is_builtin_object(const std::string& name);
 
 /// The mesh of a built-in, in its own frame (documented per object), metres.
 /// Throws std::invalid_argument naming the known built-ins for an unknown name.
-Mesh builtin_mesh(const std::string& name);
+GRASP_TOOL_API Mesh builtin_mesh(const std::string& name);
 
 /// The built-in as a GraspObject (validated; mass from options, else the built-in's mass).
-GraspObject builtin_object(const std::string& name, const ObjectOptions& options = {});
+GRASP_TOOL_API GraspObject builtin_object(const std::string& name,
+                                          const ObjectOptions& options = {});
 
 }  // namespace grasp_tool

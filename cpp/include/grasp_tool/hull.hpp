@@ -8,6 +8,8 @@
 /// error: the result reports the rank, has zero facets and gives an orthonormal basis of
 /// the affine hull.
 
+#include "grasp_tool/export.hpp"
+
 #include <Eigen/Core>
 
 #include <memory>
@@ -77,7 +79,7 @@ struct HullResult {
 
 /// Every buffer the hull needs; reuse one across calls (one per thread) so that
 /// hulls of similar size allocate nothing after warm-up. Not shareable between threads.
-class HullWorkspace {
+class GRASP_TOOL_API HullWorkspace {
  public:
   HullWorkspace();
   ~HullWorkspace();
@@ -100,11 +102,11 @@ class HullWorkspace {
 /// @param result   output; its buffers are reused.
 /// @throws std::invalid_argument for N == 0, d outside 2..8, or a NaN/Inf coordinate
 ///         (the message names the column).
-void convex_hull(const Eigen::Ref<const Eigen::MatrixXd>& points, const HullOptions& options,
-                 HullWorkspace& ws, HullResult& result);
+GRASP_TOOL_API void convex_hull(const Eigen::Ref<const Eigen::MatrixXd>& points,
+                                const HullOptions& options, HullWorkspace& ws, HullResult& result);
 
 /// Convenience overload that allocates its own workspace and result.
-HullResult convex_hull(const Eigen::Ref<const Eigen::MatrixXd>& points,
-                       const HullOptions& options = HullOptions{});
+GRASP_TOOL_API HullResult convex_hull(const Eigen::Ref<const Eigen::MatrixXd>& points,
+                                      const HullOptions& options = HullOptions{});
 
 }  // namespace grasp_tool

@@ -6,6 +6,8 @@
 /// Units: positions in metres; G maps contact forces (N) to wrenches [N; N m / rho], so its
 /// torque rows are divided by the torque scale rho (m) and every entry is dimensionless.
 
+#include "grasp_tool/export.hpp"
+
 #include <Eigen/Core>
 
 #include <vector>
@@ -18,11 +20,11 @@ namespace grasp_tool {
 /// @param center        torque reference c (m).
 /// @param torque_scale  rho > 0 (m).
 /// @throws std::invalid_argument for n == 0, rho <= 0 or NaN.
-Eigen::MatrixXd grasp_matrix(const Eigen::Ref<const Eigen::Matrix3Xd>& positions,
-                             const Eigen::Vector3d& center, double torque_scale);
+GRASP_TOOL_API Eigen::MatrixXd grasp_matrix(const Eigen::Ref<const Eigen::Matrix3Xd>& positions,
+                                            const Eigen::Vector3d& center, double torque_scale);
 
 /// Hand Jacobian of point fingers: J_h = I (3n x 3n).
-Eigen::MatrixXd point_finger_jacobian(int num_contacts);
+GRASP_TOOL_API Eigen::MatrixXd point_finger_jacobian(int num_contacts);
 
 /// Jacobian (3 x q) of the fingertip position of a serial chain of q revolute joints:
 /// column k = axis_k x (contact - joint_k), the velocity of the contact point per unit
@@ -31,13 +33,13 @@ Eigen::MatrixXd point_finger_jacobian(int num_contacts);
 /// @param joint_positions  3 x q points on the joint axes (m).
 /// @param contact          fingertip contact point (m).
 /// @throws std::invalid_argument for q == 0, mismatched sizes, non-unit axes or NaN.
-Eigen::Matrix3Xd revolute_finger_jacobian(const Eigen::Ref<const Eigen::Matrix3Xd>& joint_axes,
-                                          const Eigen::Ref<const Eigen::Matrix3Xd>& joint_positions,
-                                          const Eigen::Vector3d& contact);
+GRASP_TOOL_API Eigen::Matrix3Xd revolute_finger_jacobian(
+    const Eigen::Ref<const Eigen::Matrix3Xd>& joint_axes,
+    const Eigen::Ref<const Eigen::Matrix3Xd>& joint_positions, const Eigen::Vector3d& contact);
 
 /// Hand Jacobian J_h (3n x sum q_i): block-diagonal of the per-finger Jacobians (3 x q_i),
 /// finger i holding contact i.
-Eigen::MatrixXd hand_jacobian(const std::vector<Eigen::Matrix3Xd>& finger_jacobians);
+GRASP_TOOL_API Eigen::MatrixXd hand_jacobian(const std::vector<Eigen::Matrix3Xd>& finger_jacobians);
 
 /// Hand-object Jacobian H = G J_h^{-T} (6 x q), with the Moore-Penrose pseudo-inverse of
 /// J_h^T when J_h is not square (or singular): joint torques tau map to the object wrench
@@ -45,8 +47,8 @@ Eigen::MatrixXd hand_jacobian(const std::vector<Eigen::Matrix3Xd>& finger_jacobi
 /// @param G    6 x 3n grasp matrix.
 /// @param J_h  3n x q hand Jacobian.
 /// @throws std::invalid_argument when the row count of J_h is not the column count of G.
-Eigen::MatrixXd hand_object_jacobian(const Eigen::Ref<const Eigen::MatrixXd>& G,
-                                     const Eigen::Ref<const Eigen::MatrixXd>& J_h);
+GRASP_TOOL_API Eigen::MatrixXd hand_object_jacobian(const Eigen::Ref<const Eigen::MatrixXd>& G,
+                                                    const Eigen::Ref<const Eigen::MatrixXd>& J_h);
 
 /// Wrench and velocity ellipsoids of H (6 x q) for joint effort `|tau|^2 <= P`.
 struct Ellipsoids {
@@ -72,6 +74,7 @@ struct Ellipsoids {
 /// @param H      6 x q hand-object Jacobian (or G for point fingers).
 /// @param power  P > 0, the joint effort bound |tau|^2 <= P.
 /// @throws std::invalid_argument when H does not have 6 rows, is empty, has NaN, or P <= 0.
-Ellipsoids ellipsoids(const Eigen::Ref<const Eigen::MatrixXd>& H, double power = 1.0);
+GRASP_TOOL_API Ellipsoids ellipsoids(const Eigen::Ref<const Eigen::MatrixXd>& H,
+                                     double power = 1.0);
 
 }  // namespace grasp_tool

@@ -1,7 +1,8 @@
 #pragma once
 /// @file mesh.hpp
-/// Triangle meshes of grasped objects: loading (assimp), validation, units, mass properties,
-/// and the assembled object a grasp search works on.
+/// Triangle meshes of grasped objects: validation, units, mass properties, and the assembled
+/// object a grasp search works on (the `grasp_tool::core` target, no assimp). Reading files
+/// is `load_mesh()` in mesh_io.hpp (the `grasp_tool::mesh` target).
 ///
 /// Frames (docs/conventions.md). `load_mesh()` and `validate_mesh()` keep the coordinates of
 /// the file, scaled to metres ("file frame"). `mass_properties()` reports the centre of mass in
@@ -15,6 +16,8 @@
 /// Orientation: faces are wound counter-clockwise seen from outside (outward normals);
 /// the samples carry *inward* unit normals.
 
+#include "grasp_tool/export.hpp"
+
 #include <Eigen/Core>
 
 #include <stdexcept>
@@ -25,7 +28,7 @@ namespace grasp_tool {
 
 /// A mesh could not be loaded or is unusable (no triangles, NaN coordinates, zero area...).
 /// The message names the file (or "<arrays>" / the built-in name) and the problem.
-class MeshError : public std::invalid_argument {
+class GRASP_TOOL_API MeshError : public std::invalid_argument {
  public:
   using std::invalid_argument::invalid_argument;
 };
@@ -36,25 +39,9 @@ struct Mesh {
   Eigen::Matrix3Xi F;  ///< 3 x nf vertex indices (0-based), counter-clockwise seen from outside
 };
 
-/// How to interpret the file's numbers. Give at most one of `scale` and `units`.
-struct LoadOptions {
-  /// Factor from file units to metres; 0 means "not given". Must be finite and > 0 if given.
-  double scale = 0.0;
-  /// Unit of the file: "m", "cm", "mm", "in" (also "um", "ft"); empty means "not given".
-  /// Neither given: metres.
-  std::string units;
-  /// Read the file in a forked child process, so that a reader crash or hang on a corrupt
-  /// file becomes a MeshError instead of taking the caller down (POSIX; costs a few ms).
-  /// A binary STL whose size matches its triangle count is always read in-process: its
-  /// fixed-size records cannot make the reader overrun.
-  bool isolate = true;
-  /// Seconds the isolated reader may take before it is stopped (MeshError).
-  double timeout = 120.0;
-};
-
 /// Metres per `unit` ("m" 1, "cm" 0.01, "mm" 0.001, "in" 0.0254, "um" 1e-6, "ft" 0.3048);
 /// throws std::invalid_argument naming the accepted units otherwise.
-double unit_scale(const std::string& unit);
+GRASP_TOOL_API double unit_scale(const std::string& unit);
 
 /// What validation found and fixed. Counts refer to the input of validate_mesh().
 struct MeshReport {
@@ -75,28 +62,11 @@ struct MeshReport {
 /// outward (each closed component gets a positive signed volume unless it lies inside another
 /// component's bounding box, i.e. is a cavity). Throws MeshError (message prefixed by `name`)
 /// for no triangles, non-finite coordinates, out-of-range indices or zero total area.
-MeshReport validate_mesh(Mesh& mesh, const std::string& name);
-
-/// A mesh read from a file, validated, in metres (file frame).
-struct LoadedMesh {
-  Mesh mesh;
-  MeshReport report;         ///< report.warnings also holds load and unit warnings
-  double scale = 1.0;        ///< metres per file unit that was applied
-  std::string units = "m";   ///< the unit applied ("" when a bare scale factor was given)
-};
-
-/// Reads every triangle of every mesh of the scene in `path` (any format assimp reads; an OBJ
-/// whose .mtl is missing is fine), applying node transforms, then scales to metres and
-/// validates. A size over 3 m or under 5 mm across adds a warning naming the unit the file
-/// looks like. Throws MeshError naming `path` and the problem (missing, a directory, empty,
-/// unknown format, unreadable, reader crashed or timed out, no triangles, non-finite
-/// coordinates, zero area) and
-/// std::invalid_argument for bad options.
-LoadedMesh load_mesh(const std::string& path, const LoadOptions& options = {});
+GRASP_TOOL_API MeshReport validate_mesh(Mesh& mesh, const std::string& name);
 
 /// Appends a warning to `warnings` when `mesh` (metres) is over 3 m or under 5 mm across,
 /// naming the unit it looks like it was written in. `scale` is the factor that was applied.
-void check_size(const Mesh& mesh, double scale, std::vector<std::string>& warnings);
+GRASP_TOOL_API void check_size(const Mesh& mesh, double scale, std::vector<std::string>& warnings);
 
 /// Density or mass of a uniform solid; give at most one (0 means "not given").
 struct MassOptions {
@@ -122,10 +92,11 @@ struct MassProperties {
 /// the centre is the area centroid of the surface and the inertia is that of a thin shell of
 /// the same mass (docs/conventions.md); the caller warns. Throws std::invalid_argument when
 /// both density and mass are given, or one is not finite and > 0, or (closed) the volume is 0.
-MassProperties mass_properties(const Mesh& mesh, bool closed, const MassOptions& options = {});
+GRASP_TOOL_API MassProperties mass_properties(const Mesh& mesh, bool closed,
+                                              const MassOptions& options = {});
 
 /// max_k |V_k - c| over the vertices: the default torque scale rho (docs/conventions.md).
-double object_radius(const Eigen::Matrix3Xd& V, const Eigen::Vector3d& c);
+GRASP_TOOL_API double object_radius(const Eigen::Matrix3Xd& V, const Eigen::Vector3d& c);
 
 /// Points on the surface with inward unit normals (sampling.hpp fills it).
 struct SurfaceSample {
@@ -159,7 +130,7 @@ struct ObjectOptions {
 /// Assembles a GraspObject from a validated mesh in the file frame: mass properties (warning
 /// and area-centroid fallback for an open mesh), translation into the object frame, radius,
 /// samples. `report` is moved into the result, with warnings appended.
-GraspObject make_object(Mesh mesh, MeshReport report, const std::string& name,
-                        const ObjectOptions& options = {});
+GRASP_TOOL_API GraspObject make_object(Mesh mesh, MeshReport report, const std::string& name,
+                                       const ObjectOptions& options = {});
 
 }  // namespace grasp_tool

@@ -19,6 +19,7 @@
 /// - precision = max over the points of W of |w| (equals the maximum over hull vertices);
 ///   reported for every grasp, it is meaningful only for force-closure grasps.
 
+#include "grasp_tool/export.hpp"
 #include "grasp_tool/hull.hpp"
 #include "grasp_tool/wrench_space.hpp"
 
@@ -74,7 +75,7 @@ enum class EvalMethod {
 };
 
 /// Counters of the fast path, accumulated in the workspace (reset with reset()).
-struct FastPathStats {
+struct GRASP_TOOL_API FastPathStats {
   std::int64_t evaluated = 0;
   std::int64_t degenerate = 0;
   std::int64_t rejected_force = 0;
@@ -90,7 +91,7 @@ struct FastPathStats {
 /// Every buffer an evaluation needs (the pinocchio "Data"): wrench matrices, the hull
 /// workspace and result, the distance test's buffers. One per thread; buffers grow to the
 /// largest grasp seen and are then reused, so evaluations allocate nothing after warm-up.
-class GraspWorkspace {
+class GRASP_TOOL_API GraspWorkspace {
  public:
   GraspWorkspace();
   ~GraspWorkspace();
@@ -119,12 +120,14 @@ class GraspWorkspace {
 /// @param ws       this thread's workspace.
 /// @param method   Fast (default) or FullHull; both give the same answers.
 /// @throws std::invalid_argument for an index out of range or n == 0.
-GraspQuality evaluate_grasp(const GraspProblem& problem,
-                            const Eigen::Ref<const Eigen::VectorXi>& indices, GraspWorkspace& ws,
-                            EvalMethod method = EvalMethod::Fast);
+GRASP_TOOL_API GraspQuality evaluate_grasp(const GraspProblem& problem,
+                                           const Eigen::Ref<const Eigen::VectorXi>& indices,
+                                           GraspWorkspace& ws,
+                                           EvalMethod method = EvalMethod::Fast);
 /// Same, with the indices as a pointer and a count (for callers holding std::vector<int>).
-GraspQuality evaluate_grasp(const GraspProblem& problem, const int* indices, int n,
-                            GraspWorkspace& ws, EvalMethod method = EvalMethod::Fast);
+GRASP_TOOL_API GraspQuality evaluate_grasp(const GraspProblem& problem, const int* indices, int n,
+                                           GraspWorkspace& ws,
+                                           EvalMethod method = EvalMethod::Fast);
 
 /// k x n grasps, one per row, row-major (a numpy (k, n) int32 array).
 using GraspIndexMatrix = Eigen::Matrix<int, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
@@ -136,13 +139,15 @@ using GraspIndexMatrix = Eigen::Matrix<int, Eigen::Dynamic, Eigen::Dynamic, Eige
 /// @param results     output, resized to k.
 /// @param workspaces  reusable per-thread workspaces (resized to the thread count); its
 ///                    stats accumulate.
-void evaluate_grasps(const GraspProblem& problem, const Eigen::Ref<const GraspIndexMatrix>& grasps,
-                     int threads, std::vector<GraspQuality>& results,
-                     std::vector<GraspWorkspace>& workspaces, EvalMethod method = EvalMethod::Fast);
+GRASP_TOOL_API void evaluate_grasps(const GraspProblem& problem,
+                                    const Eigen::Ref<const GraspIndexMatrix>& grasps, int threads,
+                                    std::vector<GraspQuality>& results,
+                                    std::vector<GraspWorkspace>& workspaces,
+                                    EvalMethod method = EvalMethod::Fast);
 /// Convenience overload with its own workspaces.
-std::vector<GraspQuality> evaluate_grasps(const GraspProblem& problem,
-                                          const Eigen::Ref<const GraspIndexMatrix>& grasps,
-                                          int threads = 0, EvalMethod method = EvalMethod::Fast);
+GRASP_TOOL_API std::vector<GraspQuality> evaluate_grasps(const GraspProblem& problem,
+    const Eigen::Ref<const GraspIndexMatrix>& grasps, int threads = 0,
+    EvalMethod method = EvalMethod::Fast);
 
 /// Quality of explicit contacts (the live operator's grasp), with slip flags.
 struct ContactQuality {
@@ -157,19 +162,23 @@ struct ContactQuality {
 /// Evaluates explicit contacts (always builds the hull when the fast tests do not reject).
 /// @throws std::invalid_argument for wrong shapes, non-unit normals, mu < 0, negative
 ///         normal forces, NaN, or both normal_forces and force_vectors given.
-ContactQuality evaluate_contacts(const Contacts& contacts, const WrenchSpaceOptions& options,
-                                 GraspWorkspace& ws, EvalMethod method = EvalMethod::Fast);
+GRASP_TOOL_API ContactQuality evaluate_contacts(const Contacts& contacts,
+                                                const WrenchSpaceOptions& options,
+                                                GraspWorkspace& ws,
+                                                EvalMethod method = EvalMethod::Fast);
 
 /// Rank of a set of wrenches (linear span), singular values below
 /// relative_tolerance * the largest counted as zero. 0 for an empty or zero set.
-int wrench_rank(const Eigen::Ref<const WrenchMatrix>& wrenches, double relative_tolerance = 1e-9);
+GRASP_TOOL_API int wrench_rank(const Eigen::Ref<const WrenchMatrix>& wrenches,
+                               double relative_tolerance = 1e-9);
 
 /// Quality measures from a built hull of `wrenches` (the full-hull path).
 /// @param wrenches  6 x N wrench points the hull was built from.
 /// @param hull      their hull (HullResult of convex_hull()).
 /// @param options   tolerance and external wrench.
-GraspQuality quality_from_hull(const Eigen::Ref<const WrenchMatrix>& wrenches,
-                               const HullResult& hull, const WrenchSpaceOptions& options);
+GRASP_TOOL_API GraspQuality quality_from_hull(const Eigen::Ref<const WrenchMatrix>& wrenches,
+                                              const HullResult& hull,
+                                              const WrenchSpaceOptions& options);
 
 /// Which quality measure.
 enum class QualityType {
@@ -182,6 +191,6 @@ enum class QualityType {
 /// optimum, > 1 beats it. Returns 0 when the operator's grasp does not qualify
 /// (power: q_operator <= 0; precision: q_operator not finite or <= 0).
 /// @throws std::invalid_argument when q_optimum is not finite and positive.
-double value_function(double q_operator, double q_optimum, QualityType type);
+GRASP_TOOL_API double value_function(double q_operator, double q_optimum, QualityType type);
 
 }  // namespace grasp_tool

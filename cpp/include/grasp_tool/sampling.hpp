@@ -4,6 +4,7 @@
 /// contacts). Deterministic for a seed: sample k depends only on (seed, k), never on the
 /// number of threads.
 
+#include "grasp_tool/export.hpp"
 #include "grasp_tool/mesh.hpp"
 
 #include <cstdint>
@@ -32,6 +33,6 @@ struct SampleOptions {
 /// K points on the surface of `mesh` (validated, outward winding), in the mesh's frame, with
 /// the inward unit normal of the face each lies on. Throws std::invalid_argument for
 /// count < 0, oversampling < 2, or a mesh with no area.
-SurfaceSample sample_surface(const Mesh& mesh, const SampleOptions& options = {});
+GRASP_TOOL_API SurfaceSample sample_surface(const Mesh& mesh, const SampleOptions& options = {});
 
 }  // namespace grasp_tool

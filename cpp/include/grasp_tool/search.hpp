@@ -22,6 +22,7 @@
 /// (seed, phase, task index), and results are reduced in task order. A time budget
 /// (max_seconds) or a progress callback that cancels makes the result depend on timing.
 
+#include "grasp_tool/export.hpp"
 #include "grasp_tool/quality.hpp"
 #include "grasp_tool/wrench_space.hpp"
 
@@ -63,7 +64,7 @@ struct GraspConstraints {
 /// optimise and the constraints, with everything precomputed that the strategies share
 /// (allowed samples, per-sample wrench norms, a k-nearest-neighbour graph of the sample).
 /// Holds a copy of the GraspProblem, so it does not depend on the caller's lifetime.
-class SearchProblem {
+class GRASP_TOOL_API SearchProblem {
  public:
   /// @param problem      sample, mu and wrench-space options.
   /// @param contacts     n, 2..6.
@@ -197,11 +198,12 @@ struct SearchOptions {
 /// does too; returned grasps are force closure (and satisfy condition 2 when an external
 /// wrench is set).
 /// @throws std::invalid_argument for bad options (names the field, expected and got).
-SearchResult optimize_grasp(const SearchProblem& problem, const SearchOptions& options,
-                            const SearchProgress& progress = SearchProgress{});
+GRASP_TOOL_API SearchResult optimize_grasp(const SearchProblem& problem,
+                                           const SearchOptions& options,
+                                           const SearchProgress& progress = SearchProgress{});
 
 /// Objective value of a quality for a grasp type: epsilon (power) or precision.
-double objective_value(const GraspQuality& q, GraspType type);
+GRASP_TOOL_API double objective_value(const GraspQuality& q, GraspType type);
 
 /// True when a grasp qualifies: force closure and condition 2.
 inline bool qualifies(const GraspQuality& q) { return q.force_closure && q.external_ok; }

@@ -16,6 +16,8 @@
 /// - GWS L1 (default): `conv{w_ij}`; L-infinity: `conv{ sum_i w_{i,j_i} }` over all m^n
 ///   choices (column index = sum_i j_i m^i, i.e. contact 0 varies fastest).
 
+#include "grasp_tool/export.hpp"
+
 #include <Eigen/Core>
 
 #include <vector>
@@ -59,20 +61,22 @@ struct WrenchSpaceOptions {
 };
 
 /// Checks the options; throws std::invalid_argument naming the field, expected and got.
-void validate(const WrenchSpaceOptions& options);
+GRASP_TOOL_API void validate(const WrenchSpaceOptions& options);
 
 /// Tangent basis of an inward unit normal (docs/conventions.md).
 /// @param n   unit normal (3), not checked here.
 /// @param t1  output, unit, orthogonal to n.
 /// @param t2  output, n x t1.
-void tangent_basis(const Eigen::Vector3d& n, Eigen::Vector3d& t1, Eigen::Vector3d& t2);
+GRASP_TOOL_API void tangent_basis(const Eigen::Vector3d& n, Eigen::Vector3d& t1,
+                                  Eigen::Vector3d& t2);
 
 /// Edges of the linearised friction cone for a unit normal force.
 /// @param normal  inward unit normal (3).
 /// @param mu      friction coefficient >= 0.
 /// @param m       number of edges >= 3.
 /// @return 3 x m matrix, column j = n + mu (cos theta_j t1 + sin theta_j t2) (N per N).
-Eigen::Matrix3Xd friction_cone_edges(const Eigen::Vector3d& normal, double mu, int m);
+GRASP_TOOL_API Eigen::Matrix3Xd friction_cone_edges(const Eigen::Vector3d& normal, double mu,
+                                                    int m);
 
 /// Primitive wrenches of explicit contacts (L1 point set).
 /// @param positions      3 x n contact positions (m, object frame).
@@ -84,24 +88,25 @@ Eigen::Matrix3Xd friction_cone_edges(const Eigen::Vector3d& normal, double mu, i
 /// @param center         torque reference c (m).
 /// @param out            6 x (n m) output, column i*m + j = w_ij.
 /// @throws std::invalid_argument on wrong sizes, non-unit normals, mu < 0, NaN.
-void primitive_wrenches(const Eigen::Ref<const Eigen::Matrix3Xd>& positions,
-                        const Eigen::Ref<const Eigen::Matrix3Xd>& normals,
-                        const Eigen::Ref<const Eigen::VectorXd>& mu,
-                        const Eigen::Ref<const Eigen::VectorXd>& normal_forces, int cone_edges,
-                        double torque_scale, const Eigen::Vector3d& center, WrenchMatrix& out);
+GRASP_TOOL_API void primitive_wrenches(const Eigen::Ref<const Eigen::Matrix3Xd>& positions,
+                                       const Eigen::Ref<const Eigen::Matrix3Xd>& normals,
+                                       const Eigen::Ref<const Eigen::VectorXd>& mu,
+                                       const Eigen::Ref<const Eigen::VectorXd>& normal_forces,
+                                       int cone_edges, double torque_scale,
+                                       const Eigen::Vector3d& center, WrenchMatrix& out);
 
 /// L-infinity GWS point set: all sums `sum_i w_{i,j_i}`.
 /// @param primitive  6 x (n m) primitive wrenches (column i*m + j).
 /// @param n          number of contacts (n >= 1, m^n <= 2^20).
 /// @param out        6 x m^n output (column sum_i j_i m^i).
-void minkowski_sum_wrenches(const Eigen::Ref<const WrenchMatrix>& primitive, int n,
-                            WrenchMatrix& out);
+GRASP_TOOL_API void minkowski_sum_wrenches(const Eigen::Ref<const WrenchMatrix>& primitive, int n,
+                                           WrenchMatrix& out);
 
 /// Object radius max_k |v_k - c|, the default torque scale (docs/conventions.md).
 /// @param vertices  3 x V mesh vertices (m).
 /// @param center    c (m).
-double object_radius(const Eigen::Ref<const Eigen::Matrix3Xd>& vertices,
-                     const Eigen::Vector3d& center);
+GRASP_TOOL_API double object_radius(const Eigen::Ref<const Eigen::Matrix3Xd>& vertices,
+                                    const Eigen::Vector3d& center);
 
 /// External wrench of gravity acting at `point` (normally the centre of mass):
 /// `[m g ; (point - c) x m g / rho]`.
@@ -110,8 +115,9 @@ double object_radius(const Eigen::Ref<const Eigen::Matrix3Xd>& vertices,
 /// @param point         where it acts (m, object frame).
 /// @param center        torque reference c (m).
 /// @param torque_scale  rho > 0 (m).
-Wrench gravity_wrench(double mass, const Eigen::Vector3d& gravity, const Eigen::Vector3d& point,
-                      const Eigen::Vector3d& center, double torque_scale);
+GRASP_TOOL_API Wrench gravity_wrench(double mass, const Eigen::Vector3d& gravity,
+                                     const Eigen::Vector3d& point, const Eigen::Vector3d& center,
+                                     double torque_scale);
 
 /// Explicit contacts, e.g. the live operator's fingertips.
 struct Contacts {
@@ -135,7 +141,7 @@ struct Contacts {
 /// parameters. Built once (precomputes the m primitive wrenches of every sample point for
 /// F = f_max), then shared read-only between threads; each thread has its own
 /// GraspWorkspace (quality.hpp).
-class GraspProblem {
+class GRASP_TOOL_API GraspProblem {
  public:
   /// @param points   3 x K surface sample points (m, object frame), K >= 1.
   /// @param normals  3 x K inward unit normals (|n| within 1e-6 of 1).
