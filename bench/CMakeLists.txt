@@ -17,8 +17,9 @@ set(_bench_build "${CMAKE_BUILD_TYPE}, ${_bench_flags}")
 target_compile_definitions(bench_hull PRIVATE
   GRASP_TOOL_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
   "GRASP_BENCH_BUILD_FLAGS=\"${_bench_build}\"")
+# Warnings and -march=native (GRASP_TOOL_NATIVE), as the library gets them.
 foreach(_t bench_hull bench_reference_cgal)
-  target_compile_options(${_t} PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra>)
+  grasp_tool_own_flags(${_t})
 endforeach()
 
 # Not a timed test: it fails only when a hull disagrees with qhull (so the benchmark cannot rot).
