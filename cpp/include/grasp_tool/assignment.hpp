@@ -3,6 +3,8 @@
 /// Minimum-cost assignment (the Hungarian method, O(n^2 m)) for matching a gripper's
 /// fingers to the target contacts. Fixed-size internal buffers: nothing is allocated.
 
+#include "grasp_tool/export.hpp"
+
 #include <Eigen/Core>
 
 namespace grasp_tool {
@@ -18,7 +20,7 @@ constexpr int kMaxAssignment = 16;
 /// @return the total cost of the assignment.
 /// @throws std::invalid_argument for sizes out of range, a wrong output size or a
 ///         non-finite cost.
-double min_cost_assignment(const Eigen::Ref<const Eigen::MatrixXd>& cost,
+GRASP_TOOL_API double min_cost_assignment(const Eigen::Ref<const Eigen::MatrixXd>& cost,
                            Eigen::Ref<Eigen::VectorXi> assignment);
 
 }  // namespace grasp_tool

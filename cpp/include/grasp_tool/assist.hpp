@@ -21,6 +21,8 @@
 #include "grasp_tool/surface_index.hpp"
 #include "grasp_tool/wrench_space.hpp"
 
+#include "grasp_tool/export.hpp"
+
 #include <Eigen/Core>
 
 #include <limits>
@@ -128,7 +130,7 @@ struct AssistFrame {
 
 /// The target: contact positions (object frame, m) on the object's surface.
 /// The session projects them onto the mesh for their normals and scores them itself.
-class AssistSession {
+class GRASP_TOOL_API AssistSession {
  public:
   /// @param mesh     the object's mesh in the object frame (GraspObject::mesh).
   /// @param target   3 x n target contact positions (m), n >= 1, each within

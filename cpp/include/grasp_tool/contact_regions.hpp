@@ -24,6 +24,8 @@
 
 #include "grasp_tool/search.hpp"
 
+#include "grasp_tool/export.hpp"
+
 #include <Eigen/Core>
 
 #include <limits>
@@ -84,7 +86,7 @@ struct ContactRegionsResult {
 /// @throws std::invalid_argument for a bad fraction or margin, wrong indices, the
 ///         L-infinity GWS, or a grasp that does not qualify (or whose epsilon or external
 ///         margin is below the safety margin).
-ContactRegionsResult contact_regions(const SearchProblem& problem, const std::vector<int>& indices,
+GRASP_TOOL_API ContactRegionsResult contact_regions(const SearchProblem& problem, const std::vector<int>& indices,
                                      const RegionOptions& options = RegionOptions{});
 
 /// Where a point is relative to a region (the assist's "is the finger inside its region").
@@ -102,7 +104,7 @@ struct RegionLocation {
 ///                      and never inside (e.g. twice the sample spacing).
 /// @throws std::invalid_argument for an empty region, an index out of range, a NaN point or
 ///         a negative max_distance.
-RegionLocation locate_in_region(const Eigen::Ref<const Eigen::Matrix3Xd>& points,
+GRASP_TOOL_API RegionLocation locate_in_region(const Eigen::Ref<const Eigen::Matrix3Xd>& points,
                                 const ContactRegion& region, const Eigen::Vector3d& point,
                                 double max_distance = std::numeric_limits<double>::infinity());
 

@@ -54,7 +54,7 @@ struct UnitScale {
 /// Resolves `scale` (empty: not given) and `units` (empty: not given): neither gives metres.
 /// @throws std::invalid_argument for both given, a scale that is not finite and > 0, or an
 ///         unknown unit; the message starts with `what` (e.g. the file name).
-UnitScale resolve_units(std::optional<double> scale, const std::string& units,
+GRASP_TOOL_API UnitScale resolve_units(std::optional<double> scale, const std::string& units,
                         const std::string& what);
 
 /// What validation found and fixed. Counts refer to the input of validate_mesh().

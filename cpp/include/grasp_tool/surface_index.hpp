@@ -7,6 +7,8 @@
 
 #include "grasp_tool/mesh.hpp"
 
+#include "grasp_tool/export.hpp"
+
 #include <Eigen/Core>
 
 #include <vector>
@@ -24,7 +26,7 @@ struct SurfacePoint {
 };
 
 /// Nearest-point index of a mesh (closed or not), in the mesh's own frame.
-class SurfaceIndex {
+class GRASP_TOOL_API SurfaceIndex {
  public:
   /// Builds the tree (O(F log F)); keeps a copy of the triangles.
   /// @param mesh  V 3 x nv (m), F 3 x nf, counter-clockwise seen from outside, nf >= 1.
@@ -58,7 +60,7 @@ class SurfaceIndex {
 
 /// Closest point of the triangle (a, b, c) to p (Ericson, Real-Time Collision Detection,
 /// 5.1.5: Voronoi regions of the vertices, edges and face).
-Eigen::Vector3d closest_point_on_triangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+GRASP_TOOL_API Eigen::Vector3d closest_point_on_triangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
                                           const Eigen::Vector3d& b, const Eigen::Vector3d& c);
 
 }  // namespace grasp_tool
