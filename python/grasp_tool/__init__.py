@@ -8,6 +8,7 @@ from .hull import convex_hull
 from .quality import grasp_quality, evaluate_grasps, grasp_matrix, ellipsoids, gravity_wrench
 from .objects import load_object, builtin_objects, MeshError
 from .search import optimize
+from .batch import batch
 
 __all__ = [
     "__version__",
@@ -21,4 +22,5 @@ __all__ = [
     "builtin_objects",
     "MeshError",
     "optimize",
+    "batch",
 ]

@@ -193,13 +193,19 @@ def _load_config(ctx, param, path):
     return path
 
 
-def _object_options(f):
+def _mesh_options(f):
+    """How a mesh is read and sampled (optimize, evaluate, batch)."""
     f = click.option("--units", type=click.Choice(UNITS), default=None,
                      help="Unit of the mesh file's coordinates (converted to metres).")(f)
     f = click.option("--scale", type=click.FloatRange(min=0.0, min_open=True), default=None,
                      help="Scale factor from the mesh file's coordinates to metres.")(f)
     f = click.option("--samples", type=click.IntRange(min=10), default=2000, show_default=True,
                      help="Surface sample size (candidate contact points).")(f)
+    return f
+
+
+def _object_options(f):
+    f = _mesh_options(f)
     f = click.option("--object", "object_name", metavar="NAME", default=None,
                      help="A built-in object (see `grasp-tool objects`).")(f)
     f = click.option("--mesh", type=click.Path(exists=True, dir_okay=False), default=None,
@@ -322,33 +328,46 @@ def objects(fmt):
 # grasp-tool optimize
 
 
+_config_option = click.option(
+    "--config", type=click.Path(exists=True, dir_okay=False), callback=_load_config, is_eager=True,
+    expose_value=False, help="A TOML file whose keys are this command's options (command line wins).")
+
+
+def _search_options(f):
+    """The search and output options of `optimize`, shared with `batch`."""
+    for option in reversed([
+        click.option("--contacts", type=click.IntRange(2, 6), default=3, show_default=True,
+                     help="Number of contacts (fingers)."),
+        click.option("--mu", type=MuList(), default="0.5", show_default=True,
+                     help="Friction coefficient(s), comma-separated: each is solved."),
+        click.option("--grasp", type=click.Choice(["power", "precision", "both"]), default="power",
+                     show_default=True, help="Grasp type: power (max epsilon), precision (min radius), both."),
+        click.option("--strategy", type=click.Choice(["default", "paper"]), default="default",
+                     show_default=True, help="Search strategy: ours, or the paper's genetic algorithm."),
+        click.option("--seed", type=int, default=0, show_default=True, help="Random seed (samples and search)."),
+        click.option("--budget", type=Budget(), default=None,
+                     help="Search budget: evaluations (5000) or seconds (2s). Default: the strategy's."),
+        click.option("--threads", type=click.IntRange(min=1), default=None,
+                     help="Threads per search (default: all cores; batch: 1 per worker)."),
+        click.option("--max-aperture", type=click.FloatRange(min=0.0, min_open=True), default=None,
+                     help="Largest distance between two contacts, in metres (gripper opening)."),
+        click.option("--min-spacing", type=click.FloatRange(min=0.0), default=None,
+                     help="Smallest distance between two contacts, in metres (finger width)."),
+        click.option("--gws", type=click.Choice(["L1", "Linf"]), default="L1", show_default=True,
+                     help="Grasp wrench space: L1 (sum of contact forces bounded) or Linf (each bounded)."),
+        click.option("--visuals/--no-visuals", default=True, show_default=True,
+                     help="Write PNG, GLB and HTML visuals besides result.json."),
+    ]):
+        f = option(f)
+    return f
+
+
 @main.command()
-@click.option("--config", type=click.Path(exists=True, dir_okay=False), callback=_load_config,
-              is_eager=True, expose_value=False,
-              help="A TOML file whose keys are this command's options (command line wins).")
+@_config_option
 @_object_options
-@click.option("--contacts", type=click.IntRange(2, 6), default=3, show_default=True,
-              help="Number of contacts (fingers).")
-@click.option("--mu", type=MuList(), default="0.5", show_default=True,
-              help="Friction coefficient(s), comma-separated: each is solved.")
-@click.option("--grasp", type=click.Choice(["power", "precision", "both"]), default="power",
-              show_default=True, help="Grasp type: power (max epsilon), precision (min radius), both.")
-@click.option("--strategy", type=click.Choice(["default", "paper"]), default="default",
-              show_default=True, help="Search strategy: ours, or the paper's genetic algorithm.")
-@click.option("--seed", type=int, default=0, show_default=True, help="Random seed (samples and search).")
-@click.option("--budget", type=Budget(), default=None,
-              help="Search budget: evaluations (5000) or seconds (2s). Default: the strategy's.")
-@click.option("--threads", type=click.IntRange(min=1), default=None, help="Threads (default: all cores).")
-@click.option("--max-aperture", type=click.FloatRange(min=0.0, min_open=True), default=None,
-              help="Largest distance between two contacts, in metres (gripper opening).")
-@click.option("--min-spacing", type=click.FloatRange(min=0.0), default=None,
-              help="Smallest distance between two contacts, in metres (finger width).")
-@click.option("--gws", type=click.Choice(["L1", "Linf"]), default="L1", show_default=True,
-              help="Grasp wrench space: L1 (sum of contact forces bounded) or Linf (each bounded).")
+@_search_options
 @click.option("--out", type=click.Path(file_okay=False), default=None,
               help="Output folder (default: a new folder grasp-results/NAME-TIMESTAMP).")
-@click.option("--visuals/--no-visuals", default=True, show_default=True,
-              help="Write PNG, GLB and HTML visuals besides result.json.")
 @_format_option
 @click.option("--force", is_flag=True, help="Replace files already in the output folder.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar or log lines on stderr.")
@@ -750,6 +769,37 @@ def _evaluate_table(doc) -> str:
         lines.append(f"{'value (' + t['grasp'] + ')':<21}{f(doc['value'], '.4f')} against the target {t['quality']:.6g}"
                      + (" (1 = the optimum, > 1 beats it)" if doc["value"] is not None else ""))
     return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------------------------
+# grasp-tool batch (the logic is in batch.py)
+
+
+@main.command()
+@_config_option
+@click.argument("sources", nargs=-1, required=True, metavar="(DIR | LIST_FILE | MESH)...")
+@click.option("--out", type=click.Path(file_okay=False), required=True,
+              help="Output folder: one sub-folder per object, summary.csv/.json, index.html.")
+@click.option("--scheduler", metavar="ADDRESS|local", default=None,
+              help="Run on a Dask cluster (tcp://HOST:PORT), or 'local' for a Dask LocalCluster "
+                   "(needs pip install 'grasp-tool[dask]'). Default: a local process pool.")
+@click.option("--workers", type=click.IntRange(min=1), default=None,
+              help="Worker processes of the local pool or LocalCluster (default: the usable cores).")
+@_mesh_options
+@_search_options
+@_format_option
+@click.option("--quiet", "-q", is_flag=True, help="No progress bar on stderr.")
+def batch(sources, out, scheduler, workers, fmt, quiet, **options):
+    """Optimize every mesh of a folder or list file, resumably (skips finished objects)."""
+    from .batch import batch as run_batch, summary_text
+
+    doc = _library(run_batch, sources, out, scheduler=scheduler, workers=workers, progress=not quiet, **options)
+    click.echo(json.dumps(doc, indent=2, allow_nan=False) if fmt == "json" else summary_text(doc))
+    counts = doc["counts"]
+    if counts["failed"]:
+        raise click.exceptions.Exit(EXIT_INPUT)
+    if counts["no_grasp"]:
+        raise click.exceptions.Exit(EXIT_NO_GRASP)
 
 
 if __name__ == "__main__":
