@@ -20,11 +20,13 @@ import hashlib
 import html
 import io
 import json
+import logging
 import os
 import re
 import shutil
 import signal
 import sys
+import threading
 import time
 import uuid
 from pathlib import Path
@@ -39,6 +41,9 @@ _NOT_BATCH_OPTIONS = {"mesh", "object_name", "out", "fmt", "force", "quiet"}
 #: Changes when the key's definition changes (old results are then redone, not misread).
 _KEY_VERSION = 1
 JOURNAL = "journal.jsonl"
+#: One object at a time per process: the stdout redirection is process-wide and VTK's
+#: rendering is not thread-safe (a Dask worker with several threads runs them in turn).
+_ONE_AT_A_TIME = threading.Lock()
 
 
 class BatchError(ValueError):
@@ -49,21 +54,24 @@ class BatchError(ValueError):
 # The set of meshes
 
 
-def collect_meshes(sources) -> list[str]:
+def collect_meshes(sources, exclude=None) -> list[str]:
     """Absolute paths of the meshes in `sources`, in order, each once.
 
     `sources` is a path or a list of paths; each is a folder (every file with a suffix of
-    MESH_SUFFIXES below it, sorted), a mesh file (a suffix of MESH_SUFFIXES), or a list file:
+    MESH_SUFFIXES below it, sorted, except below the folder `exclude`: a batch's own output,
+    whose GLB scenes are meshes too), a mesh file (a suffix of MESH_SUFFIXES), or a list file:
     one path per line, relative to the list file's folder, blank lines and ``#`` comments
     ignored. Listed files need not exist (a missing one is recorded as failed).
     """
     if isinstance(sources, (str, os.PathLike)):
         sources = [sources]
+    skip = None if exclude is None else Path(os.path.abspath(exclude))
     found: list[str] = []
     for source in sources:
         path = Path(source)
         if path.is_dir():
-            meshes = sorted(p for p in path.rglob("*") if p.suffix.lower() in MESH_SUFFIXES and p.is_file())
+            meshes = sorted(p for p in path.rglob("*") if p.suffix.lower() in MESH_SUFFIXES and p.is_file()
+                            and not (skip and skip in Path(os.path.abspath(p)).parents))
             if not meshes:
                 raise BatchError(f"{path}: no mesh files in this folder (looked for "
                                  f"{', '.join(MESH_SUFFIXES)})")
@@ -146,14 +154,20 @@ def object_key(sha256: str, options: dict) -> str:
 def _run_object(job: dict) -> dict:
     """Run the optimize command on one mesh into job["tmp"]; never raises for the object's
     own failures: returns {"ok", "error", "seconds"}."""
+    with _ONE_AT_A_TIME:
+        start = time.perf_counter()
+        os.makedirs(job["tmp"], exist_ok=True)  # marks the object as started (see _run_pool)
+        error = _invoke_optimize(job)
+        return {"ok": error is None, "error": error, "seconds": time.perf_counter() - start}
+
+
+def _invoke_optimize(job: dict):
+    """None, or the one-line error of the optimize command on job["mesh"]."""
     import click
 
     from . import cli
 
-    start = time.perf_counter()
-    os.makedirs(job["tmp"], exist_ok=True)  # marks the object as started (see _run_pool)
     command = cli.optimize
-    error = None
     try:
         with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
             with click.Context(command) as ctx:
@@ -161,14 +175,14 @@ def _run_object(job: dict) -> dict:
                            quiet=True, **job["options"])
     except click.exceptions.Exit as exc:
         if exc.exit_code not in (cli.EXIT_OK, cli.EXIT_NO_GRASP):  # 3: result.json is written
-            error = f"optimize exited with code {exc.exit_code}"
+            return f"optimize exited with code {exc.exit_code}"
     except click.ClickException as exc:
-        error = cli._one_line(exc.format_message())
+        return cli._one_line(exc.format_message())
     except (cli.InputError, ValueError, OSError) as exc:  # MeshError is a ValueError
-        error = cli._one_line(exc)
+        return cli._one_line(exc)
     except Exception as exc:  # noqa: BLE001 - recorded; the other objects go on
-        error = f"internal error: {type(exc).__name__}: {cli._one_line(exc)}"
-    return {"ok": error is None, "error": error, "seconds": time.perf_counter() - start}
+        return f"internal error: {type(exc).__name__}: {cli._one_line(exc)}"
+    return None
 
 
 def _worker_start(parent: int) -> None:
@@ -243,7 +257,7 @@ def _run_dask(jobs: list, scheduler: str, workers: int, done) -> None:
         if scheduler == "local":
             cluster = stack.enter_context(distributed.LocalCluster(
                 n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                dashboard_address=None))
+                dashboard_address=None, silence_logs=logging.ERROR))
             client = stack.enter_context(distributed.Client(cluster))
         else:
             client = stack.enter_context(distributed.Client(scheduler, timeout="20s"))
@@ -292,6 +306,15 @@ def read_journal(out) -> dict:
             if isinstance(record, dict) and isinstance(record.get("key"), str):
                 records[record["key"]] = record
     return records
+
+
+def _end_torn_line(path: Path) -> None:
+    """End the journal's last line if a killed run left it torn, so the next record is whole."""
+    if path.exists() and path.stat().st_size:
+        with open(path, "rb+") as f:
+            f.seek(-1, os.SEEK_END)
+            if f.read(1) != b"\n":
+                f.write(b"\n")
 
 
 def _fsync_dir(path: Path) -> None:
@@ -380,7 +403,8 @@ def summary_text(doc: dict) -> str:
     c = doc["counts"]
     lines = [f"{len(doc['objects'])} objects: {c['done']} done, {c['skipped']} skipped, {c['failed']} failed"
              f" ({c['no_grasp']} without a force-closure grasp somewhere) in {doc['seconds']:.1f} s"]
-    lines += [f"  failed: {row['file']}: {row['error']}" for row in doc["objects"] if row["status"] == "failed"]
+    lines += [f"  failed: {row['error'] if row['file'] in row['error'] else row['file'] + ': ' + row['error']}"
+              for row in doc["objects"] if row["status"] == "failed"]
     lines.append(f"summary in {doc['out']}/summary.csv, summary.json and index.html")
     return "\n".join(lines)
 
@@ -423,15 +447,16 @@ def batch(paths, out, *, scheduler: str | None = None, workers: int | None = Non
         raise ValueError(f"batch: workers must be an integer >= 1, got {workers!r}")
     if scheduler is not None:
         _import_distributed()
-    files = collect_meshes(paths)
     out = Path(out)
+    files = collect_meshes(paths, exclude=out)
     for parent in [out, *out.parents]:
         if parent.exists() and not parent.is_dir():
             raise BatchError(f"--out {out}: {parent} is a file, expected a folder")
     out.mkdir(parents=True, exist_ok=True)
     lock = _lock(out)
     try:
-        return _batch(files, out, options, scheduler, workers or _usable_cores(), progress)
+        local = scheduler in (None, "local")
+        return _batch(files, out, options, scheduler, (workers or _usable_cores()) if local else None, progress)
     finally:
         lock.close()
 
@@ -474,10 +499,11 @@ def _batch(files, out: Path, options: dict, scheduler, workers: int, progress) -
                          "tmp": str(tmp_root / f"{key[:16]}-{uuid.uuid4().hex[:8]}")})
         first_of_key.setdefault(key, row)
 
-    bar = tqdm(total=len(rows), initial=sum(r["status"] == "skipped" for r in rows), unit="object",
+    bar = tqdm(total=len(rows), initial=len(rows) - len(jobs), unit="object",
                desc="batch", file=sys.stderr, dynamic_ncols=True, leave=False,
                disable=progress is False or not sys.stderr.isatty())
     by_key = {r["key"]: r for r in rows if r["key"] and r["status"] is None and "same_as" not in r}
+    _end_torn_line(out / JOURNAL)
     with open(out / JOURNAL, "a", encoding="utf-8") as log:
 
         def done(job, outcome):
@@ -492,7 +518,7 @@ def _batch(files, out: Path, options: dict, scheduler, workers: int, progress) -
                     outcome = {"ok": False, "error": f"could not install the result: {exc}"}
             if not outcome["ok"]:
                 shutil.rmtree(tmp, ignore_errors=True)
-                row.update(status="failed", error=outcome["error"], seconds=outcome.get("seconds"))
+                row.update(status="failed", error=outcome["error"], seconds=outcome.get("seconds"), folder=None)
             record = {**row, "finished": _now(), "version": __version__}
             log.write(json.dumps(record, allow_nan=False) + "\n")
             log.flush()
