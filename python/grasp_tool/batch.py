@@ -461,24 +461,16 @@ def batch(paths, out, *, scheduler: str | None = None, workers: int | None = Non
         lock.close()
 
 
-def _batch(files, out: Path, options: dict, scheduler, workers: int, progress) -> dict:
-    from tqdm import tqdm
-
-    from . import __version__
-    from .results import sha256_file, to_json, write_text_atomic
-
-    start = time.perf_counter()
-    tmp_root = out / ".tmp"
-    shutil.rmtree(tmp_root, ignore_errors=True)  # what killed runs left in flight
-    tmp_root.mkdir()
-    journal = read_journal(out)
-    pairs = _grasp_mu_pairs(options)
+def _plan(files, out: Path, options: dict, journal: dict, tmp_root: Path) -> tuple:
+    """One summary row per file, and the jobs to run: every file but those the journal records
+    as done (with their folder in place), those that cannot be read, and repeats of a mesh."""
+    from .results import sha256_file
 
     rows, jobs, first_of_key = [], [], {}
     for file in files:
         row = {"file": file, "name": Path(file).stem, "sha256": None, "key": None, "status": None,
                "error": None, "folder": None, "report": None, "results": None, "found": None,
-               "evaluations": None, "seconds": None}
+               "evaluations": None, "seconds": None, "same_as": None}
         rows.append(row)
         try:
             row["sha256"] = sha256_file(file)
@@ -498,11 +490,26 @@ def _batch(files, out: Path, options: dict, scheduler, workers: int, progress) -
             jobs.append({"mesh": file, "key": key, "options": options,
                          "tmp": str(tmp_root / f"{key[:16]}-{uuid.uuid4().hex[:8]}")})
         first_of_key.setdefault(key, row)
+    return rows, jobs
 
+
+def _batch(files, out: Path, options: dict, scheduler, workers: int, progress) -> dict:
+    from tqdm import tqdm
+
+    from . import __version__
+    from .results import to_json, write_text_atomic
+
+    start = time.perf_counter()
+    tmp_root = out / ".tmp"
+    shutil.rmtree(tmp_root, ignore_errors=True)  # what killed runs left in flight
+    tmp_root.mkdir()
+    pairs = _grasp_mu_pairs(options)
+
+    rows, jobs = _plan(files, out, options, read_journal(out), tmp_root)
     bar = tqdm(total=len(rows), initial=len(rows) - len(jobs), unit="object",
                desc="batch", file=sys.stderr, dynamic_ncols=True, leave=False,
                disable=progress is False or not sys.stderr.isatty())
-    by_key = {r["key"]: r for r in rows if r["key"] and r["status"] is None and "same_as" not in r}
+    by_key = {r["key"]: r for r in rows if r["key"] and r["status"] is None and r["same_as"] is None}
     _end_torn_line(out / JOURNAL)
     with open(out / JOURNAL, "a", encoding="utf-8") as log:
 
@@ -533,8 +540,9 @@ def _batch(files, out: Path, options: dict, scheduler, workers: int, progress) -
         finally:
             bar.close()
 
+    first_of_key = {row["key"]: row for row in rows[::-1] if row["key"]}
     for row in rows:  # the second copies of a mesh share the first's result
-        if "same_as" in row:
+        if row["same_as"] is not None:
             first = first_of_key[row["key"]]
             row.update({k: first[k] for k in ("folder", "report", "results", "found", "evaluations")},
                        status="skipped" if first["status"] in ("done", "skipped") else first["status"],

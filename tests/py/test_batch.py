@@ -3,7 +3,6 @@ and the same results as single `optimize` calls (docs/batch.md)."""
 import csv
 import fcntl
 import json
-import os
 import shutil
 import signal
 import subprocess
