@@ -9,6 +9,8 @@ from .quality import grasp_quality, evaluate_grasps, grasp_matrix, ellipsoids, g
 from .objects import load_object, builtin_objects, MeshError
 from .search import optimize
 from .batch import batch
+from .results import read_grasps
+from .assist import AssistSession
 
 __all__ = [
     "__version__",
@@ -23,4 +25,6 @@ __all__ = [
     "MeshError",
     "optimize",
     "batch",
+    "read_grasps",
+    "AssistSession",
 ]
