@@ -8,6 +8,7 @@ from .hull import convex_hull
 from .quality import grasp_quality, evaluate_grasps, grasp_matrix, ellipsoids, gravity_wrench
 from .objects import load_object, builtin_objects, MeshError
 from .search import optimize
+from .batch import batch
 from .results import read_grasps
 from .assist import AssistSession
 from .regions import contact_regions
@@ -24,6 +25,7 @@ __all__ = [
     "builtin_objects",
     "MeshError",
     "optimize",
+    "batch",
     "read_grasps",
     "AssistSession",
     "contact_regions",
