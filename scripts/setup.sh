@@ -18,6 +18,8 @@ apt_packages=(g++ make libeigen3-dev libassimp-dev)
 apt_packages+=(libegl1 libegl-mesa0 libgl1-mesa-dri)
 if ((with_tests)); then
   apt_packages+=(libcgal-dev libgmp-dev libmpfr-dev libqhull-dev libgtest-dev)
+  # Headless Chromium for the viewer tests (screenshots of viewer.html with WebGL on and off).
+  apt_packages+=(chromium)
 fi
 python_bin=${PYTHON:-python3}
 if ! "$python_bin" -c 'import venv, ensurepip' >/dev/null 2>&1; then

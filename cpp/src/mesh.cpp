@@ -77,9 +77,11 @@ void check_size(const Mesh& mesh, double scale, std::vector<std::string>& warnin
                     "), implausible for a grasped object";
   if (best)
     msg += ": it looks like the file is in " + std::string(best) + " (" +
-           fmt(raw * unit_scale(best)) + " m across); pass units='" + best + "'";
+           fmt(raw * unit_scale(best)) + " m across); give its unit: units='" + best + "' in Python, --units " + best +
+           " on the command line";
   else
-    msg += ": give its unit (units=) or a scale factor (scale=)";
+    msg += ": give its unit or a scale factor (units=/scale= in Python, --units/--scale on the "
+           "command line)";
   warnings.push_back(msg);
 }
 

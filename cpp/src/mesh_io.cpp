@@ -20,6 +20,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cerrno>
 #include <chrono>
@@ -107,6 +108,14 @@ bool check_binary_stl_size(const std::string& path, std::uintmax_t size) {
   const std::uintmax_t need = 84 + 50 * static_cast<std::uintmax_t>(n);
   if (size >= 84 && size == need) return true;
   if (std::string(head, std::min<std::streamsize>(in.gcount(), 5)) == "solid") return false;
+  // Text that is not an ASCII STL: its "count" is four letters (e.g. 1919904800), not a size.
+  const bool text = in.gcount() == static_cast<std::streamsize>(sizeof head) &&
+                    std::all_of(head, head + sizeof head, [](char c) {
+                      return (c >= 0x20 && c < 0x7f) || c == '\n' || c == '\r' || c == '\t';
+                    });
+  if (text && size != need)
+    fail(path, "not an STL file: it holds text that does not start with 'solid' (an ASCII STL "
+               "does), and it is not a binary STL either");
   if (size < 84) fail(path, "truncated binary STL: " + std::to_string(size) +
                                 " bytes, shorter than the 84-byte header");
   if (size < need)

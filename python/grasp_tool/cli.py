@@ -1,8 +1,9 @@
 """The `grasp-tool` command: optimize, evaluate, objects.
 
 Exit codes: 0 ok, 1 internal error, 2 bad input or usage, 3 no force-closure grasp found (or,
-for `evaluate`, the given grasp is not force closure). Errors print one line on stderr that
-names the problem; set GRASP_TOOL_DEBUG=1 to get the traceback of an internal error instead.
+for `evaluate`, the given grasp is not force closure), 130 interrupted (Ctrl-C). Errors print
+one line `grasp-tool: error: ...` on stderr that names the problem; set GRASP_TOOL_DEBUG=1 to
+get the traceback of an internal error instead.
 Results go to stdout; the progress bar and log lines go to stderr, only when it is a terminal
 and --quiet is not given.
 """
@@ -16,6 +17,8 @@ from pathlib import Path
 import click
 
 EXIT_OK, EXIT_INTERNAL, EXIT_INPUT, EXIT_NO_GRASP = 0, 1, 2, 3
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, what shells report for Ctrl-C
+PREFIX = "grasp-tool: error:"
 UNITS = ("mm", "cm", "m", "in")
 GRASPS = ("power", "precision")
 
@@ -33,6 +36,15 @@ def _library(call, *args, **kwargs):
         raise InputError(_one_line(exc)) from exc
 
 
+def _error(message: str) -> None:
+    """The one error line on stderr."""
+    click.echo(f"{PREFIX} {message}", err=True)
+
+
+def _warn(message: str) -> None:
+    click.echo(f"grasp-tool: warning: {message}", err=True)
+
+
 def _one_line(exc: BaseException) -> str:
     text = " ".join(str(exc).split())
     return text or type(exc).__name__
@@ -44,18 +56,21 @@ class _Group(click.Group):
     def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
         if not standalone_mode:
             return super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+        if not (sys.argv[1:] if args is None else list(args)) and not os.environ.get(
+                complete_var or "_GRASP_TOOL_COMPLETE"):
+            args = ["--help"]  # bare `grasp-tool`: the help, as `grasp-tool --help` prints it
         try:
             code = super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
         except click.UsageError as exc:  # one line instead of click's usage block
             where = exc.ctx.command_path if exc.ctx is not None else "grasp-tool"
-            click.echo(f"{where}: error: {_one_line(exc.format_message())} (see {where} --help)", err=True)
+            _error(f"{_one_line(exc.format_message())} (see {where} --help)")
             sys.exit(exc.exit_code)
         except click.ClickException as exc:
-            click.echo(f"grasp-tool: error: {_one_line(exc.format_message())}", err=True)
+            _error(_one_line(exc.format_message()))
             sys.exit(exc.exit_code)
-        except click.Abort:
-            click.echo("grasp-tool: aborted", err=True)
-            sys.exit(EXIT_INTERNAL)
+        except click.Abort:  # click's answer to KeyboardInterrupt: Ctrl-C
+            _error("interrupted; nothing was written")
+            sys.exit(EXIT_INTERRUPTED)
         sys.exit(code if isinstance(code, int) else EXIT_OK)
 
     def invoke(self, ctx):
@@ -68,13 +83,13 @@ class _Group(click.Group):
             raise
         except (InputError, MeshError, OutputExistsError, OSError) as exc:
             # OSError: unreadable inputs, an output folder we may not write.
-            click.echo(f"grasp-tool: error: {_one_line(exc)}", err=True)
+            _error(_one_line(exc))
             ctx.exit(EXIT_INPUT)
         except Exception as exc:  # noqa: BLE001 - the policy: any other failure is ours
             if os.environ.get("GRASP_TOOL_DEBUG"):
                 raise
-            click.echo(f"grasp-tool: internal error: {type(exc).__name__}: {_one_line(exc)} "
-                       "(set GRASP_TOOL_DEBUG=1 for a traceback)", err=True)
+            _error(f"internal error: {type(exc).__name__}: {_one_line(exc)} "
+                   "(set GRASP_TOOL_DEBUG=1 for a traceback)")
             ctx.exit(EXIT_INTERNAL)
 
 
@@ -103,8 +118,11 @@ class MuList(click.ParamType):
         if isinstance(value, tuple):
             return value
         items = value if isinstance(value, list) else str(value).split(",") if isinstance(value, str) else [value]
+        if any(str(v).strip() == "" for v in items) and items != [""]:
+            self.fail(f"expected numbers separated by commas, got an empty item in {value!r}", param, ctx)
+        items = [v for v in items if str(v).strip() != ""]
         try:
-            mus = tuple(float(v) for v in items if str(v).strip() != "")
+            mus = tuple(float(v) for v in items)
         except (TypeError, ValueError):
             self.fail(f"expected numbers separated by commas, got {value!r}", param, ctx)
         if not mus:
@@ -118,7 +136,7 @@ class MuList(click.ParamType):
 class Budget(click.ParamType):
     """A search budget: "5000" (evaluations) or "2s" / "1.5s" (wall-clock seconds)."""
 
-    name = "N|SECONDSs"
+    name = "budget"
 
     def convert(self, value, param, ctx):
         if isinstance(value, dict):
@@ -137,6 +155,39 @@ class Budget(click.ParamType):
             pass
         self.fail(f"expected a positive number of evaluations (5000) or seconds (2s), got {value!r}",
                   param, ctx)
+
+
+class FMax(click.ParamType):
+    """The largest normal force per finger (N): "10" for every grasp type, or one per type,
+    "power=10,precision=2" (a type not named keeps the default). Gives {"power": F, "precision": F}."""
+
+    name = "f_max"
+
+    def convert(self, value, param, ctx):
+        from .quality import DEFAULT_F_MAX
+
+        items = value if isinstance(value, dict) else str(value)
+        out = dict.fromkeys(GRASPS, DEFAULT_F_MAX)
+        try:
+            if isinstance(items, dict):
+                pairs = list(items.items())
+            elif "=" in items:
+                pairs = [tuple(p.split("=", 1)) for p in items.split(",")]
+            else:
+                pairs = [(g, items) for g in GRASPS]
+            for key, number in pairs:
+                key = str(key).strip()
+                if key not in GRASPS:
+                    self.fail(f"expected power=N and/or precision=N, got the key {key!r} in {value!r}",
+                              param, ctx)
+                f = float(number)
+                if not (f > 0.0 and f < float("inf")):
+                    raise ValueError
+                out[key] = f
+        except (TypeError, ValueError):
+            self.fail(f"expected a force > 0 in newtons (10) or one per grasp type "
+                      f"(power=10,precision=2), got {value!r}", param, ctx)
+        return out
 
 
 class Wrench(click.ParamType):
@@ -184,7 +235,7 @@ def _load_config(ctx, param, path):
     values = {}
     for key, value in data.items():
         name = names.get(key.replace("-", "_"))
-        if name is None or isinstance(value, dict):
+        if name is None or (isinstance(value, dict) and name != "f_max"):
             raise click.BadParameter(
                 f"{path}: unknown key {key!r} (expected one of {', '.join(sorted(n.replace('_', '-') for n in names))})",
                 ctx, param)
@@ -205,6 +256,16 @@ def _object_options(f):
     f = click.option("--mesh", type=click.Path(exists=True, dir_okay=False), default=None,
                      help="A mesh file (any format assimp reads).")(f)
     return f
+
+
+def _load_options(f):
+    """--load and --mass: the external load a grasp must resist (condition 2)."""
+    f = click.option("--mass", type=click.FloatRange(min=0.0), default=None,
+                     help="Object mass in kg: its weight (-z, 9.81 m/s^2, at the centre of mass) is "
+                          "added to the load the grasp must resist.")(f)
+    return click.option("--load", type=Wrench(), default=None, metavar="FX,FY,FZ,TX,TY,TZ",
+                        help="External wrench on the object the grasp must resist (N, N m about the "
+                             "centre of mass, object frame): condition 2.")(f)
 
 
 def _format_option(f):
@@ -276,8 +337,9 @@ def _load_object(mesh, object_name, scale, units, samples, seed, threads=None):
     return obj, object_entry(obj, name=Path(mesh).stem, file=mesh, scale=scale, units=units)
 
 
-def _mu_label(mu: float) -> str:
-    return f"{mu:g}"
+def _mu_label(mu: float, labels: dict | None = None) -> str:
+    """`%g` of mu, or its unique label among the run's (cli_checks.mu_labels)."""
+    return labels[mu] if labels is not None and mu in labels else f"{mu:g}"
 
 
 # ---------------------------------------------------------------------------------------------
@@ -322,13 +384,20 @@ def objects(fmt):
 @click.option("--strategy", type=click.Choice(["default", "paper"]), default="default",
               show_default=True, help="Search strategy: ours, or the paper's genetic algorithm.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Random seed (samples and search).")
-@click.option("--budget", type=Budget(), default=None,
-              help="Search budget: evaluations (5000) or seconds (2s). Default: the strategy's.")
+@click.option("--budget", type=Budget(), default=None, metavar="N|Ss",
+              help="Search budget: N evaluations (5000) or S seconds, written with an s (2s). "
+                   "Default: the strategy's.")
 @click.option("--threads", type=click.IntRange(min=1), default=None, help="Threads (default: all cores).")
 @click.option("--max-aperture", type=click.FloatRange(min=0.0, min_open=True), default=None,
               help="Largest distance between two contacts, in metres (gripper opening).")
 @click.option("--min-spacing", type=click.FloatRange(min=0.0), default=None,
-              help="Smallest distance between two contacts, in metres (finger width).")
+              help="Smallest distance between two contacts, in metres (finger width). Default: "
+                   "0.01 (a finger's width) for precision grasps, none for power grasps; 0 for the "
+                   "paper's unconstrained measure.")
+@click.option("--f-max", "f_max", type=FMax(), default=None, metavar="N|power=N,precision=N",
+              help="Largest normal force per finger, in newtons: one value, or one per grasp type "
+                   "(power=10,precision=2). Default: 1.")
+@_load_options
 @click.option("--gws", type=click.Choice(["L1", "Linf"]), default="L1", show_default=True,
               help="Grasp wrench space: L1 (sum of contact forces bounded) or Linf (each bounded).")
 @click.option("--out", type=click.Path(file_okay=False), default=None,
@@ -336,67 +405,115 @@ def objects(fmt):
 @click.option("--visuals/--no-visuals", default=True, show_default=True,
               help="Write PNG, GLB and HTML visuals besides result.json.")
 @_format_option
-@click.option("--force", is_flag=True, help="Replace files already in the output folder.")
+@click.option("--force", is_flag=True,
+              help="Replace the files an earlier run of this tool wrote in the output folder.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar or log lines on stderr.")
 def optimize(mesh, object_name, samples, scale, units, contacts, mu, grasp, strategy, seed, budget,
-             threads, max_aperture, min_spacing, gws, out, visuals, fmt, force, quiet):
+             threads, max_aperture, min_spacing, f_max, load, mass, gws, out, visuals, fmt, force, quiet):
     """Search the optimal force-closure grasp of an object, per grasp type and friction."""
+    from . import cli_checks as checks
     from . import results as R
-    from .quality import DEFAULT_CONE_EDGES, DEFAULT_F_MAX
+    from .quality import DEFAULT_CONE_EDGES, DEFAULT_F_MAX, load_wrench
+    from .staging import Staging
+
+    import numpy as np
 
     log = _Log(quiet)
     grasps = list(GRASPS) if grasp == "both" else [grasp]
+    labels = checks.mu_labels(mu)
     name = object_name or Path(mesh or "object").stem
     out_dir = Path(out) if out is not None else _fresh_folder(name)
     _check_object_options(mesh, object_name, scale, units)
-    # Fails before any work when files would clash.
+    f_max = f_max or dict.fromkeys(GRASPS, DEFAULT_F_MAX)
+    # The command line's spacing: a finger's width for precision grasps unless given.
+    spacing = {g: min_spacing if min_spacing is not None else
+               (checks.FINGER_WIDTH if g == "precision" else None) for g in grasps}
+    # Fails before any work when files would clash or the folder cannot be written.
     R.check_output(out_dir, _planned_files(name, grasps, mu, visuals), force)
+    with Staging(out_dir, force=force) as stage:
+        log(f"loading {mesh or object_name}")
+        obj, obj_entry = _load_object(mesh, object_name, scale, units, samples, seed, threads)
+        for warning in obj_entry["warnings"]:
+            log(f"warning: {warning}")
+        rho = float(obj.radius)
+        obj_entry["torque_scale"] = rho
+        for g in grasps:
+            try:
+                checks.check_spacing(obj.samples.points, contacts, spacing[g], max_aperture)
+            except ValueError as exc:
+                default = " (the default for precision grasps, a finger's width; --min-spacing 0 lifts it)"
+                raise InputError(f"{exc}{default if min_spacing is None else ''} (for the {g} grasp)") from None
+        center = np.asarray(obj.center_of_mass, float)
+        external = _library(load_wrench, load=load, mass=mass, torque_scale=rho, center=center)
 
-    log(f"loading {mesh or object_name}")
-    obj, obj_entry = _load_object(mesh, object_name, scale, units, samples, seed, threads)
-    for warning in obj_entry["warnings"]:
-        log(f"warning: {warning}")
-    rho = float(obj.radius)
-    obj_entry["torque_scale"] = rho
-    constraints = {key: value for key, value in
-                   (("max_aperture", max_aperture), ("min_spacing", min_spacing)) if value is not None}
+        entries, found_all = [], True
+        for g in grasps:
+            constraints = {key: value for key, value in
+                           (("max_aperture", max_aperture), ("min_spacing", spacing[g])) if value is not None}
+            for m in mu:
+                log(f"searching the {g} grasp, mu {_mu_label(m, labels)}")
+                res = _search(obj, log, contacts=contacts, mu=m, grasp=g, strategy=strategy, seed=seed,
+                              budget=budget, threads=threads, constraints=constraints or None, gws=gws,
+                              f_max=f_max[g], external_wrench=external)
+                entry = R.result_entry(obj, res, g, m, rho)
+                entry["f_max"] = f_max[g]
+                entry["min_spacing"] = spacing[g]
+                entry["warnings"] = []
+                if entry["found"]:
+                    close = checks.close_contacts([c["position"] for c in entry["contacts"]])
+                    if close:
+                        entry["warnings"].append(close)
+                        _warn(f"{g} grasp, mu {_mu_label(m, labels)}: {close}")
+                found_all &= entry["found"]
+                entries.append(entry)
 
-    entries, found_all = [], True
-    for g in grasps:
-        for m in mu:
-            log(f"searching the {g} grasp, mu {_mu_label(m)}")
-            res = _search(obj, log, contacts=contacts, mu=m, grasp=g, strategy=strategy, seed=seed,
-                          budget=budget, threads=threads, constraints=constraints or None, gws=gws)
-            entry = R.result_entry(obj, res, g, m, rho)
-            found_all &= entry["found"]
-            entries.append(entry)
+        single = len(set(f_max[g] for g in grasps)) == 1 and len(set(f_max.values())) == 1
+        parameters = {
+            "contacts": contacts, "mu": list(mu), "grasp": grasps, "strategy": strategy, "seed": seed,
+            "budget": budget, "threads": threads, "gws": gws, "samples": samples,
+            "cone_edges": DEFAULT_CONE_EDGES,
+            "f_max": f_max[grasps[0]] if single else dict(f_max),
+            "torque_scale": rho,
+            "constraints": {"max_aperture": max_aperture, "min_spacing": min_spacing},
+            "external_load": None if external is None else {
+                "force": R.vector(external[:3]), "torque": R.vector(external[3:] * rho),
+                "mass": mass, "load": None if load is None else R.vector(load)},
+        }
+        files = {"result": "result.json", "report": None, "viewer": None}
+        doc = R.document(object_=obj_entry, parameters=parameters, results=entries, files=files,
+                         version=_version())
+        if visuals:
+            from .visuals import write_visuals
 
-    parameters = {
-        "contacts": contacts, "mu": list(mu), "grasp": grasps, "strategy": strategy, "seed": seed,
-        "budget": budget, "threads": threads, "gws": gws, "samples": samples,
-        "cone_edges": DEFAULT_CONE_EDGES, "f_max": DEFAULT_F_MAX, "torque_scale": rho,
-        "constraints": {"max_aperture": max_aperture, "min_spacing": min_spacing},
-    }
-    files = {"result": "result.json", "report": None, "viewer": None}
-    doc = R.document(object_=obj_entry, parameters=parameters, results=entries, files=files,
-                     version=_version())
-    if visuals:
-        from .visuals import write_visuals
-
-        log("rendering visuals")
-        write_visuals(out_dir, obj, doc, _scene_names(name, grasps, mu))
-    R.validate(doc)
-    R.write_text_atomic(out_dir / "result.json", R.to_json(doc))
+            log("rendering visuals")
+            write_visuals(stage.path, obj, doc, _scene_names(name, grasps, mu))
+        R.validate(doc)
+        R.write_text_atomic(stage.path / "result.json", R.to_json(doc))
+        stage.commit(_written_files(doc))
     log(f"wrote {out_dir}")
     if fmt == "json":
         click.echo(R.to_json(doc), nl=False)
     else:
-        click.echo(_table(doc, out_dir))
+        click.echo(_table(doc, out_dir, labels))
     if not found_all:
-        click.echo("grasp-tool: no force-closure grasp found for "
-                   + ", ".join(f"{e['grasp']} mu {_mu_label(e['mu'])}" for e in entries if not e["found"]),
-                   err=True)
+        missing = [e for e in entries if not e["found"]]
+        why = []
+        if any(e["min_spacing"] for e in missing) or max_aperture is not None:
+            why.append("with the gripper constraints (--min-spacing, --max-aperture)")
+        if external is not None:
+            why.append("that resists the load (--load/--mass; a larger --f-max may hold it)")
+        _error("no force-closure grasp found " + (" ".join(why) + " " if why else "") + "for "
+               + ", ".join(f"{e['grasp']} mu {_mu_label(e['mu'], labels)}" for e in missing))
         raise click.exceptions.Exit(EXIT_NO_GRASP)
+
+
+def _written_files(doc: dict) -> list[str]:
+    """Every file of a run, as result.json lists them."""
+    names = [v for v in doc["files"].values() if v]
+    for e in doc["results"]:
+        names += [i["path"] for i in e["visuals"]["images"]]
+        names += [e["visuals"]["glb"]] if e["visuals"]["glb"] else []
+    return names
 
 
 def _fresh_folder(name: str) -> Path:
@@ -415,8 +532,11 @@ def _scene_names(name, grasps, mus) -> dict:
     """File stems per (grasp, mu): NAME_GRASP_muMU, NAME reduced to [A-Za-z0-9._-]."""
     import re
 
+    from .cli_checks import mu_labels
+
     safe = re.sub(r"[^A-Za-z0-9._-]+", "_", name).strip("._") or "object"
-    return {(g, m): f"{safe}_{g}_mu{_mu_label(m)}" for g in grasps for m in mus}
+    labels = mu_labels(mus)
+    return {(g, m): f"{safe}_{g}_mu{labels[m]}" for g in grasps for m in mus}
 
 
 def _planned_files(name, grasps, mus, visuals) -> list[str]:
@@ -451,7 +571,7 @@ def _search(obj, log, **kwargs):
         log.close()
 
 
-def _table(doc: dict, out_dir: Path) -> str:
+def _table(doc: dict, out_dir: Path, labels: dict) -> str:
     o = doc["object"]
     lines = [f"object   {o['name']}{' (built-in)' if o['builtin'] else ''}: {o['vertices']} vertices, "
              f"radius {o['radius']:.4g} m, {o.get('samples', '?')} samples",
@@ -463,13 +583,14 @@ def _table(doc: dict, out_dir: Path) -> str:
         q = e["quality"]
         value = "-" if q["value"] is None else f"{q['value']:.6g}"
         s = e["stats"]
-        lines.append(f"{e['grasp']:<10} {e['mu']:>5g}  {q['metric']:<10} {value:>12}  "
+        lines.append(f"{e['grasp']:<10} {_mu_label(e['mu'], labels):>5}  {q['metric']:<10} {value:>12}  "
                      f"{'yes' if e['found'] else 'no':<3} {s['evaluations']:>11} {s['force_closure']:>9} "
                      f"{(s['seconds'] or 0.0):>8.3f}")
     for e in doc["results"]:
         if not e["found"]:
             continue
-        lines += ["", f"{e['grasp']} grasp, mu {e['mu']:g}: contacts (object frame, m; inward normal; force N)"]
+        lines += ["", f"{e['grasp']} grasp, mu {_mu_label(e['mu'], labels)}: contacts (object frame, m; "
+                  "inward normal; force N)"]
         for i, c in enumerate(e["contacts"]):
             p, n, f = c["position"], c["normal"], c["force"]
             lines.append(f"  {i + 1}  p ({p[0]:+.4f}, {p[1]:+.4f}, {p[2]:+.4f})  n ({n[0]:+.3f}, {n[1]:+.3f}, "
@@ -498,23 +619,26 @@ def _table(doc: dict, out_dir: Path) -> str:
               help="Edges of the linearised friction cones.")
 @click.option("--gws", type=click.Choice(["L1", "Linf"]), default="L1", show_default=True,
               help="Grasp wrench space: L1 (sum of contact forces bounded) or Linf (each bounded).")
-@click.option("--load", type=Wrench(), default=None, metavar="FX,FY,FZ,TX,TY,TZ",
-              help="External wrench on the object to resist (N, N m about the centre of mass, "
-                   "object frame): condition 2.")
-@click.option("--mass", type=click.FloatRange(min=0.0), default=None,
-              help="Object mass in kg: its weight (-z, 9.81 m/s^2, at the centre of mass) is "
-                   "added to the external load.")
+@_load_options
+@click.option("--f-max", "f_max", type=click.FloatRange(min=0.0, min_open=True), default=None,
+              help="Largest normal force per finger, N (default: the result.json's, else 1); "
+                   "unused when the grasp file gives measured forces.")
+@click.option("--allow-mesh-mismatch", is_flag=True,
+              help="Evaluate even when the grasp file records another mesh (sha256) or scale.")
+@click.option("--surface-tolerance", type=click.FloatRange(min=0.0), default=0.003, show_default=True,
+              help="Largest distance of a contact from the mesh surface, in metres.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the surface sample.")
 @_format_option
 def evaluate(mesh, object_name, samples, scale, units, grasp_file, mu, grasp, target, cone_edges, gws,
-             load, mass, seed, fmt):
+             load, mass, f_max, allow_mesh_mismatch, surface_tolerance, seed, fmt):
     """Score a given grasp (contacts, optional measured forces) with every measure."""
     import numpy as np
 
+    from . import cli_checks as checks
     from . import grasp_quality, read_grasps
     from . import results as R
-    from .objects import surface_normals
-    from .quality import load_wrench
+    from .objects import surface_distance, surface_normals
+    from .quality import DEFAULT_F_MAX, load_wrench
 
     try:
         spec = read_grasps(grasp_file, grasp=grasp, mu=mu)[0]
@@ -523,14 +647,22 @@ def evaluate(mesh, object_name, samples, scale, units, grasp_file, mu, grasp, ta
     grasp = grasp or spec.grasp or "power"
     mu = mu if mu is not None else spec.mu if spec.mu is not None else 0.5
     target = target if target is not None else spec.target
+    f_max = f_max if f_max is not None else spec.f_max if spec.f_max is not None else DEFAULT_F_MAX
     obj, obj_entry = _load_object(mesh, object_name, scale, units, samples, seed)
+    given = f"--mesh {mesh}" if mesh is not None else f"--object {object_name}"
+    mismatch = checks.mesh_mismatch(spec.object, obj, given)
+    if mismatch and not allow_mesh_mismatch:
+        raise InputError(f"--grasp-file {grasp_file}: {mismatch}")
     points = spec.points
+    far = checks.far_contacts(surface_distance(obj, points), surface_tolerance)
+    if far:
+        raise InputError(f"--grasp-file {grasp_file}: {far}")
     normals = spec.normals if spec.normals is not None else surface_normals(obj, points)
     center, rho = np.asarray(obj.center_of_mass, float), float(obj.radius)
     # The load in the library's convention [f; tau / rho].
     external = _library(load_wrench, load=load, mass=mass, torque_scale=rho, center=center)
-    q = _library(grasp_quality, points, normals, mu=mu, cone_edges=cone_edges, forces=spec.forces,
-                 torque_scale=rho, center=center, gws=gws, external_wrench=external)
+    options = dict(mu=mu, cone_edges=cone_edges, forces=spec.forces, torque_scale=rho, center=center, gws=gws)
+    q = _library(grasp_quality, points, normals, f_max=f_max, external_wrench=external, **options)
     fc = bool(q.force_closure)
     value = _value(grasp, q, target) if fc else None
     measures = {
@@ -546,7 +678,8 @@ def evaluate(mesh, object_name, samples, scale, units, grasp_file, mu, grasp, ta
     }
     doc = {
         "object": obj_entry, "grasp_file": str(grasp_file), "grasp": grasp, "mu": float(mu),
-        "cone_edges": cone_edges, "gws": gws, "torque_scale": rho,
+        "cone_edges": cone_edges, "gws": gws, "torque_scale": rho, "f_max": f_max,
+        "mesh_mismatch": mismatch,
         "external_load": None if external is None else {
             "force": R.vector(external[:3]), "torque": R.vector(external[3:] * rho)},
         "contacts": R.contacts(points, normals, spec.forces),
@@ -559,11 +692,19 @@ def evaluate(mesh, object_name, samples, scale, units, grasp_file, mu, grasp, ta
         click.echo(json.dumps(doc, indent=2, allow_nan=False))
     else:
         click.echo(_evaluate_table(doc))
+    if mismatch:
+        _warn(mismatch.split(";")[0] + " (evaluated anyway: --allow-mesh-mismatch)")
     if not fc:
-        click.echo("grasp-tool: the grasp is not force closure", err=True)
+        _error("the grasp is not force closure")
         raise click.exceptions.Exit(EXIT_NO_GRASP)
     if external is not None and not measures["external_ok"]:
-        click.echo("grasp-tool: the grasp cannot resist the external load (condition 2)", err=True)
+        measured = spec.forces is not None
+
+        def holds(f):
+            return bool(grasp_quality(points, normals, f_max=f, external_wrench=external, **options).external_ok)
+
+        needed = None if measured else checks.required_f_max(holds, f_max)
+        _error(checks.load_explanation(external[:3], f_max, len(points), mu, gws, needed, measured))
         raise click.exceptions.Exit(EXIT_NO_GRASP)
 
 
@@ -587,7 +728,8 @@ def _evaluate_table(doc) -> str:
         return "-" if x is None else format(x, spec)
 
     lines = [f"object   {doc['object']['name']}, torque scale {doc['torque_scale']:.4g} m",
-             f"grasp    {len(doc['contacts'])} contacts, mu {doc['mu']:g}, {doc['cone_edges']} cone edges"
+             f"grasp    {len(doc['contacts'])} contacts, mu {doc['mu']:g}, {doc['cone_edges']} cone edges, "
+             f"f_max {doc['f_max']:g} N"
              + (" (normals from the mesh)" if doc["normals_from_mesh"] else ""), "",
              f"force closure        {'yes' if m['force_closure'] else 'no'}",
              f"epsilon (power)      {f(m['epsilon'])}",

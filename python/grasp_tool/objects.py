@@ -313,3 +313,53 @@ def surface_normals(obj: GraspObject, points) -> np.ndarray:
             n = -n
         normals.append(n)
     return np.array(normals).reshape(-1, 3)
+
+
+def _closest_on_triangles(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """(m, 3) closest points to the point `p` (3,) on the m triangles (a, b, c), each (m, 3):
+    Ericson's region test (Real-Time Collision Detection, 5.1.5), vectorised over triangles."""
+    ab, ac, ap = b - a, c - a, p - a
+    d1, d2 = np.einsum("ij,ij->i", ab, ap), np.einsum("ij,ij->i", ac, ap)
+    bp, cp = p - b, p - c
+    d3, d4 = np.einsum("ij,ij->i", ab, bp), np.einsum("ij,ij->i", ac, bp)
+    d5, d6 = np.einsum("ij,ij->i", ab, cp), np.einsum("ij,ij->i", ac, cp)
+    va, vb, vc = d3 * d6 - d5 * d4, d5 * d2 - d1 * d6, d1 * d4 - d3 * d2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        denom = va + vb + vc
+        v_in, w_in = vb / denom, vc / denom
+        t_ab = d1 / (d1 - d3)
+        t_ac = d2 / (d2 - d6)
+        t_bc = (d4 - d3) / ((d4 - d3) + (d5 - d6))
+    # Inside the face, then the edge and vertex regions overwrite it where they apply.
+    out = a + v_in[:, None] * ab + w_in[:, None] * ac
+    regions = [
+        ((va <= 0) & (d4 - d3 >= 0) & (d5 - d6 >= 0), b + t_bc[:, None] * (c - b)),
+        ((vb <= 0) & (d2 >= 0) & (d6 <= 0), a + t_ac[:, None] * ac),
+        ((d6 >= 0) & (d5 <= d6), c),
+        ((vc <= 0) & (d1 >= 0) & (d3 <= 0), a + t_ab[:, None] * ab),
+        ((d3 >= 0) & (d4 <= d3), b),
+        ((d1 <= 0) & (d2 <= 0), a),
+    ]
+    for mask, q in regions:  # later entries win: Ericson's order of tests (A, B, AB, C, AC, BC)
+        out = np.where(mask[:, None], q, out)
+    return np.where(np.isfinite(out), out, a)  # a degenerate (zero-area) triangle: its first vertex
+
+
+def surface_distance(obj: GraspObject, points) -> np.ndarray:
+    """Distance (m) of each point to the surface of `obj` (the nearest point on any triangle).
+
+    Args:
+        obj: what :func:`load_object` returns.
+        points: (n, 3) positions, metres, object frame.
+    Returns:
+        (n,) float64 distances, metres. Cost n x faces; meant for the few contacts of a grasp
+        (a C++ nearest-point index would serve many points).
+    """
+    p = np.asarray(points, dtype=float).reshape(-1, 3)
+    v = np.asarray(obj.vertices, float)
+    f = np.asarray(obj.faces, np.int64)
+    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
+    out = np.empty(len(p))
+    for i, q in enumerate(p):
+        out[i] = np.sqrt(np.min(np.sum((_closest_on_triangles(q, a, b, c) - q) ** 2, axis=1)))
+    return out

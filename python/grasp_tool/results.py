@@ -352,6 +352,7 @@ class GraspSpec:
         target: the optimal quality to compare with (value function), or None.
         object: the file's `object` section (name, sha256, scale, units...) or None.
         source: the file it came from.
+        f_max: the planning normal force per contact the result was found with (N), or None.
     """
 
     points: np.ndarray
@@ -363,6 +364,7 @@ class GraspSpec:
     target: Optional[float]
     object: Optional[dict]
     source: str
+    f_max: Optional[float] = None
 
 
 def read_grasps(path, *, grasp: Optional[str] = None, mu: Optional[float] = None) -> list:
@@ -410,8 +412,10 @@ def _read_result(where: str, data: dict, grasp, mu) -> list:
     out = []
     for row in rows:
         spec = _contacts(where, row["contacts"])
+        f_max = row.get("f_max", data["parameters"].get("f_max"))
         out.append(GraspSpec(**spec, grasp=row["grasp"], mu=float(row["mu"]),
-                             target=row["quality"]["value"], object=data["object"], source=where))
+                             target=row["quality"]["value"], object=data["object"], source=where,
+                             f_max=float(f_max) if isinstance(f_max, (int, float)) else None))
     return out
 
 

@@ -164,13 +164,14 @@ def _arrow(tip, direction, length, radius, sections=16):
 
 
 def scene_parts(scene: GraspScene) -> list[Part]:
-    """The object, then per contact i: `contact_i` (sphere), `cone_i`, `force_i` (arrow)."""
+    """The object, then per contact k = 1..n (the k-th element of `contacts` in result.json):
+    `contact_k` (sphere), `cone_k`, `force_k` (arrow)."""
     size = scene.size
     marker = 0.02 * size
     cone_h = 0.12 * size
     parts = [Part("object", "object", scene.vertices, scene.faces, COLORS["object"])]
     fmax = max(float(np.max(np.linalg.norm(scene.forces, axis=1), initial=0.0)), 1e-300)
-    for i, (p, n, f) in enumerate(zip(scene.points, scene.normals, scene.forces)):
+    for i, (p, n, f) in enumerate(zip(scene.points, scene.normals, scene.forces), start=1):
         n = n / np.linalg.norm(n)
         v, fc = _sphere(p, marker)
         parts.append(Part(f"contact_{i}", "contact", v, fc, COLORS["contact"]))
@@ -395,7 +396,7 @@ def project(points, camera: dict, size) -> np.ndarray:
 
 
 def glb_bytes(scene: GraspScene) -> bytes:
-    """A binary glTF scene with one node per part (`object`, `contact_i`, `cone_i`, `force_i`);
+    """A binary glTF scene with one node per part (`object`, `contact_k`, `cone_k`, `force_k`, k = 1..n);
     the cones are semi-transparent (alphaMode BLEND). The geometry is in the object frame and
     each node is translated by `frame_origin`, so a viewer shows the grasp on the mesh where
     the file placed it (file axes and origin, metres)."""
@@ -425,10 +426,13 @@ def _b64(array, dtype) -> str:
     return base64.b64encode(np.ascontiguousarray(array, dtype=dtype).tobytes()).decode("ascii")
 
 
-def viewer_html(scenes: list[GraspScene], labels: list[str], title: str) -> str:
+def viewer_html(scenes: list[GraspScene], labels: list[str], title: str, images=None) -> str:
     """One HTML file that shows every grasp of a run (a menu picks one) with an inline WebGL
-    viewer: drag to rotate, wheel to zoom. The meshes are embedded as base64 little-endian
-    arrays; the file loads nothing from anywhere."""
+    viewer: drag to rotate, wheel to zoom; the camera first frames the whole object below the
+    header bar (``viewer.html#view=X,Y,Z`` opens looking from that direction instead), contact
+    markers show through the object (light red where hidden, as in the PNGs) with their
+    1-based numbers. The meshes are embedded as base64 little-endian arrays; the file loads
+    nothing from anywhere. `images`: per scene, the PNG paths a browser without WebGL links."""
     if not scenes:
         raise ValueError("viewer_html: expected at least one grasp scene, got none")
     grasps = []
@@ -437,11 +441,15 @@ def viewer_html(scenes: list[GraspScene], labels: list[str], title: str) -> str:
         for part in scene_parts(scene)[1:]:
             parts.append({"name": part.name, "color": list(part.color),
                           "v": _b64(part.vertices, "<f4"), "f": _b64(part.faces, "<u4")})
-        grasps.append({"label": label, "title": scene.title, "lines": scene.lines, "parts": parts})
+        grasps.append({"label": label, "title": scene.title, "lines": scene.lines, "parts": parts,
+                       "contacts": [[float(x) for x in p] for p in np.asarray(scene.points, float)]})
+    for g, paths in zip(grasps, images or []):
+        g["images"] = [str(p) for p in paths]
     obj = scenes[0]
     data = {
         "object": {"v": _b64(obj.vertices, "<f4"), "f": _b64(obj.faces, "<u4"),
                    "color": list(COLORS["object"])},
+        "hidden_color": list(COLORS["contact_hidden"]),
         "grasps": grasps,
     }
     template = (Path(__file__).parent / "viewer" / "viewer.html").read_text(encoding="utf-8")
@@ -477,7 +485,7 @@ def write_visuals(out_dir, obj, doc: dict, stems: dict, views=DEFAULT_VIEWS, siz
 
     out_dir = Path(out_dir)
     name = doc["object"]["name"]
-    scenes, labels = [], []
+    scenes, labels, images = [], [], []
     for entry in doc["results"]:
         if not entry["found"]:
             continue
@@ -493,9 +501,10 @@ def write_visuals(out_dir, obj, doc: dict, stems: dict, views=DEFAULT_VIEWS, siz
         write_bytes_atomic(out_dir / glb, glb_bytes(scene))
         entry["visuals"]["glb"] = glb
         scenes.append(scene)
+        images.append([i["path"] for i in entry["visuals"]["images"]])
         labels.append(f"{entry['grasp']} grasp, mu {entry['mu']:g}")
     if scenes:
-        write_text_atomic(out_dir / "viewer.html", viewer_html(scenes, labels, f"grasp-tool: {name}"))
+        write_text_atomic(out_dir / "viewer.html", viewer_html(scenes, labels, f"grasp-tool: {name}", images))
         doc["files"]["viewer"] = "viewer.html"
     write_text_atomic(out_dir / "report.html", report_html(doc))
     doc["files"]["report"] = "report.html"

@@ -228,8 +228,11 @@ def test_optimize_json_matches_the_api(json_run):
     assert [(e["grasp"], e["mu"]) for e in doc["results"]] == [
         ("power", 0.3), ("power", 0.5), ("precision", 0.3), ("precision", 0.5)]
     for e in doc["results"]:
+        # The command line's precision grasps keep a finger's width (0.01 m) between contacts.
+        spacing = 0.01 if e["grasp"] == "precision" else None
+        assert e["min_spacing"] == spacing
         res = grasp_tool.optimize(obj, contacts=3, mu=e["mu"], grasp=e["grasp"], seed=3,
-                                  budget={"evaluations": 3000})
+                                  constraints={"min_spacing": spacing or 0.0}, budget={"evaluations": 3000})
         assert e["found"] and res.best.force_closure
         assert e["quality"]["value"] == float(res.best.quality)
         assert [c["index"] for c in e["contacts"]] == [int(i) for i in res.best.indices]
@@ -408,7 +411,10 @@ def test_optimize_visuals_from_the_command(tmp_path):
     import trimesh
 
     scene = trimesh.load(out / entry["visuals"]["glb"], force="scene")
-    assert {"object", "contact_0", "cone_0", "force_0"} <= set(scene.graph.nodes_geometry)
+    n = len(entry["contacts"])
+    assert {"object", *(f"{k}_{i}" for k in ("contact", "cone", "force") for i in range(1, n + 1))} <= set(
+        scene.graph.nodes_geometry)
+    assert "contact_0" not in scene.graph.nodes_geometry  # 1-based, as in the table and report
     for page in ("viewer.html", "report.html"):
         assert not URL.search((out / page).read_text())
 

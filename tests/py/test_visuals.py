@@ -131,15 +131,16 @@ def test_glb_loads_back_with_expected_nodes(scene, tmp_path):
     path.write_bytes(V.glb_bytes(scene))
     loaded = trimesh.load(path, force="scene")
     n = len(scene.points)
-    expected = {"object"} | {f"{k}_{i}" for k in ("contact", "cone", "force") for i in range(n)}
+    # Contact k (1-based) is the k-th contact: contact_k, cone_k, force_k.
+    expected = {"object"} | {f"{k}_{i}" for k in ("contact", "cone", "force") for i in range(1, n + 1)}
     assert set(loaded.graph.nodes_geometry) == expected
     obj = loaded.geometry[loaded.graph["object"][1]]
     assert np.allclose(obj.vertices, scene.vertices, atol=1e-6)
-    for i in range(n):
+    for i in range(1, n + 1):
         cone = loaded.geometry[loaded.graph[f"cone_{i}"][1]].visual.material
         assert cone.alphaMode == "BLEND" and cone.baseColorFactor[3] < 255
         marker = loaded.geometry[loaded.graph[f"contact_{i}"][1]]
-        assert np.allclose(marker.vertices.mean(axis=0), scene.points[i], atol=1e-3 * scene.size)
+        assert np.allclose(marker.vertices.mean(axis=0), scene.points[i - 1], atol=1e-3 * scene.size)
         assert is_red(marker.visual.material.baseColorFactor[:3])
 
 
@@ -150,7 +151,7 @@ def test_glb_places_the_grasp_where_the_file_placed_the_mesh(scene, tmp_path):
     path = tmp_path / "placed.glb"
     path.write_bytes(V.glb_bytes(placed))
     loaded = trimesh.load(path, force="scene")
-    for name in ("object", "contact_0"):
+    for name in ("object", "contact_1"):
         transform, geometry = loaded.graph[name]
         world = trimesh.transform_points(loaded.geometry[geometry].vertices, transform)
         local = loaded.geometry[geometry].vertices
@@ -167,7 +168,8 @@ def test_viewer_html_is_offline_and_embeds_the_mesh(scene):
     assert np.allclose(vertices, scene.vertices, atol=1e-6) and np.array_equal(faces, scene.faces)
     assert [g["label"] for g in data["grasps"]] == ["power", "precision"]
     names = [p["name"] for p in data["grasps"][0]["parts"]]
-    assert "contact_0" in names and "cone_2" in names and "force_1" in names
+    assert "contact_1" in names and "cone_3" in names and "force_2" in names
+    assert "contact_0" not in names  # contacts are numbered from 1 everywhere
 
 
 def test_write_visuals_and_report(scene, tmp_path):
