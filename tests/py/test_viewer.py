@@ -74,7 +74,24 @@ def light_red(img):
     return (r > 80) & (g > 0.4 * r) & (g < 0.75 * r) & (abs(g - b) < 25)
 
 
-def test_first_view_frames_the_object_below_the_bar(page, tmp_path):
+def _mesh(name):
+    if name == "box":  # compact: its bounding sphere is nearly full
+        import trimesh
+
+        m = trimesh.creation.box((0.10, 0.08, 0.12))
+        return np.asarray(m.vertices), np.asarray(m.faces)
+    obj = grasp_tool.load_object(name, samples=0)
+    return obj.vertices, obj.faces
+
+
+@pytest.mark.parametrize("name", ["screwdriver", "hammer", "box"])
+def test_first_view_frames_the_object_below_the_bar(name, tmp_path):
+    vertices, faces = _mesh(name)
+    points = vertices[:3]
+    normals = np.tile([0.0, 0.0, 1.0], (3, 1))
+    scene = V.GraspScene(vertices, faces, points, normals, normals, 0.5, title=name, lines=["one", "two"])
+    page = tmp_path / "viewer.html"
+    page.write_text(V.viewer_html([scene], ["power"], f"grasp-tool: {name}"))
     img = screenshot(page, tmp_path)
     top = bar_bottom(img)
     below = img[top + 1:]
@@ -88,16 +105,22 @@ def test_first_view_frames_the_object_below_the_bar(page, tmp_path):
     assert max(rows.max() - rows.min(), cols.max() - cols.min()) > min(below.shape[:2]) / 3
 
 
-def test_markers_show_through_the_object(page, scene, tmp_path):
-    obj_part = V.scene_parts(scene)[0]
+def test_markers_show_through_the_object(scene, tmp_path):
+    # Contact 1 alone, so no other marker (or its anti-aliased edge) can be counted for it.
+    one = V.GraspScene(scene.vertices, scene.faces, scene.points[:1], scene.normals[:1], scene.forces[:1],
+                       scene.mu, title=scene.title, lines=scene.lines)
+    page = tmp_path / "one.html"
+    page.write_text(V.viewer_html([one], ["contact 1"], "grasp-tool: screwdriver"))
+    obj_part = V.scene_parts(one)[0]
     # A view from behind contact 1 (the camera on the far side of the handle): the object hides it.
-    view = np.asarray(scene.normals[0], float)
-    hidden = V._occluded(obj_part, view, scene.points, scene.normals, scene.size)
+    view = np.asarray(one.normals[0], float)
+    hidden = V._occluded(obj_part, view, one.points, one.normals, one.size)
     assert hidden[0], "the chosen view does not hide contact 1"
     img = screenshot(page, tmp_path, view)
+    assert red(img[bar_bottom(img) + 1:]).sum() < 10  # hidden: light red, not red
     assert light_red(img[bar_bottom(img) + 1:]).sum() >= 30, "the hidden contact marker is not drawn"
     # From the front it is in view: red.
-    assert not V._occluded(obj_part, -view, scene.points[:1], scene.normals[:1], scene.size)[0]
+    assert not V._occluded(obj_part, -view, one.points, one.normals, one.size)[0]
     front = screenshot(page, tmp_path, -view)
     assert red(front[bar_bottom(front) + 1:]).sum() >= 30
 
