@@ -21,7 +21,10 @@ def files_under(folder: Path) -> list:
 
 
 def start(args):
-    return subprocess.Popen([str(SCRIPT), *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # Ctrl-C's default action in the child even when this test runs as a background job (whose
+    # shell ignores SIGINT, which Python would then keep ignoring).
+    return subprocess.Popen([str(SCRIPT), *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
 
 
 def test_a_file_in_the_way_fails_before_the_search(tmp_path):

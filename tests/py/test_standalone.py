@@ -130,10 +130,13 @@ def test_result_json_round_trips_through_read_grasps(hammer_in_mm, tmp_path):
     np.testing.assert_allclose(spec.points, [c["position"] for c in row["contacts"]])
     assert spec.indices.tolist() == [c["index"] for c in row["contacts"]]
     assert spec.target == row["quality"]["value"] and spec.object["sha256"] == doc["object"]["sha256"]
-    # A version 1 file (no position_file) is still read.
+    # A version 1 file (no position_file, nor the results' f_max, min_spacing and warnings of
+    # version 2) is still read.
     old = json.loads(json.dumps(doc))
     old["schema"], old["schema_version"] = "urn:grasp-tool:result-1", 1
     for r in old["results"]:
+        for key in ("f_max", "min_spacing", "warnings"):
+            del r[key]
         for c in r["contacts"]:
             del c["position_file"]
     (tmp_path / "old.json").write_text(json.dumps(old))
