@@ -196,8 +196,8 @@ def test_optimize_regions_writes_result_png_glb_and_viewer(tmp_path):
     # Region parts in the GLB and the viewer; region-coloured (green-dominant) pixels in a PNG,
     # which nothing else in the picture has (grey object, red, amber, blue).
     glb = trimesh.load(out / entry["visuals"]["glb"], force="scene")
-    assert {"region_0", "region_1", "region_2"} <= set(glb.geometry)
-    assert "region_0" in (out / "viewer.html").read_text()
+    assert {"region_1", "region_2", "region_3"} <= set(glb.geometry)  # 1-based, like contact_k
+    assert "region_1" in (out / "viewer.html").read_text()
     green = 0
     for image in entry["visuals"]["images"]:
         img = np.asarray(Image.open(out / image["path"]).convert("RGB")).astype(int)
