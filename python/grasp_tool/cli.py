@@ -646,5 +646,82 @@ def assist(object_name, mesh, scale, units, target, grasp, mu, contact_tolerance
                     contact_tolerance=contact_tolerance, log_path=log_path,
                     zmq_address=zmq_address, zmq_pattern=zmq_pattern, version=_version())
 
+
+# ---------------------------------------------------------------------------------------------
+# Operator study (issue 15; logic in study.py, study_analysis.py, study_simulation.py)
+
+
+class FloatList(click.ParamType):
+    """Numbers separated by commas ("0,0.005,0.01"); an empty string is the empty list."""
+
+    name = "X[,X...]"
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, tuple):
+            return value
+        try:
+            return tuple(float(v) for v in str(value).split(",") if v.strip())
+        except ValueError:
+            self.fail(f"expected numbers separated by commas, got {value!r}", param, ctx)
+
+
+@main.group()
+def study():
+    """Operator study: analyse trials, simulate operators (needs the study extra)."""
+
+
+@study.command("analyze")
+@click.argument("trials", type=click.Path(exists=True))
+@click.option("--out", type=click.Path(file_okay=False), required=True, help="Output folder.")
+@click.option("--exclude-outliers", is_flag=True, help="Drop Tukey 1.5 IQR outliers (listed in excluded.csv).")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Bootstrap seed.")
+@click.option("--force", is_flag=True, help="Replace files already in the output folder.")
+def study_analyze(trials, out, exclude_outliers, seed, force):
+    """Summarise trials (CSV, JSON Lines or a folder of session logs) into tables and plots."""
+    from . import study as S
+
+    return _library(S.cli_analyze, trials, out, exclude_outliers=exclude_outliers, seed=seed, force=force)
+
+
+@study.command("simulate")
+@click.option("--out", type=click.Path(file_okay=False), required=True, help="Output folder.")
+@click.option("--participants", type=click.IntRange(min=1), default=14, show_default=True)
+@click.option("--trials", type=click.IntRange(min=1), default=5, show_default=True,
+              help="Trials per participant, object, grasp, mu and condition.")
+@click.option("--sigma", type=click.FloatRange(min=0.0), default=0.01, show_default=True,
+              help="Placement noise (m, per coordinate).")
+@click.option("--force-sigma", type=click.FloatRange(min=0.0), default=0.1, show_default=True,
+              help="Relative force noise.")
+@click.option("--steps", type=click.IntRange(0, 100), default=3, show_default=True,
+              help="Correction steps with assistance.")
+@click.option("--compliance", type=click.FloatRange(0.0, 1.0, min_open=True), default=0.7, show_default=True,
+              help="Fraction of each suggested displacement a step carries out.")
+@click.option("--mu", type=MuList(), default="0.3,0.5", show_default=True)
+@click.option("--f-max-power", type=click.FloatRange(min=0.0, min_open=True), default=1.0, show_default=True,
+              help="Planning normal force of power grasps (N).")
+@click.option("--f-max-precision", type=click.FloatRange(min=0.0, min_open=True), default=1.0,
+              show_default=True, help="Planning normal force of precision grasps (N).")
+@click.option("--mesh", "meshes", multiple=True, type=click.Path(exists=True, dir_okay=False),
+              help="Mesh files instead of the built-in objects (repeatable).")
+@click.option("--units", type=click.Choice(UNITS), default=None, help="Unit of the --mesh files.")
+@click.option("--budget", type=Budget(), default=None, help="Search budget of each target (optimize).")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
+@click.option("--sweep-sigma", type=FloatList(), default="0,0.005,0.01,0.02", show_default=True,
+              help="Sigmas (m) of the sweep; empty: no sweep.")
+@click.option("--sweep-steps", type=FloatList(), default="0,1,3", show_default=True,
+              help="Correction steps of the sweep; empty: no sweep.")
+@click.option("--force", is_flag=True, help="Replace files already in the output folder.")
+def study_simulate(out, participants, trials, sigma, force_sigma, steps, compliance, mu, f_max_power,
+                   f_max_precision, meshes, units, budget, seed, sweep_sigma, sweep_steps, force):
+    """Simulated operators with and without assistance: trials.csv and a sweep."""
+    from . import study as S
+
+    return _library(S.cli_simulate, out, participants=participants, trials=trials, sigma=sigma,
+                    force_sigma=force_sigma, steps=steps, compliance=compliance, mus=mu,
+                    f_max={"power": f_max_power, "precision": f_max_precision}, meshes=meshes,
+                    units=units, budget=budget, seed=seed, sweep_sigmas=sweep_sigma,
+                    sweep_steps=sweep_steps, force=force)
+
+
 if __name__ == "__main__":
     main()
