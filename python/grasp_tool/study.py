@@ -56,13 +56,13 @@ def _table(rows) -> str:
     def f(x, spec):
         return "-" if x != x else format(x, spec)
 
-    lines = [f"{'object':<22}{'grasp':<10}{'n':>3}{'unassisted':>12}{'assisted':>12}{'change %':>10}"
-             f"{'95% CI':>18}{'p t':>9}{'p W':>9}"]
+    lines = [f"{'object':<22}{'grasp':<10}{'n':>3}{'unassisted':>12}{'assisted':>12}{'change %':>12}"
+             f"{'95% CI':>24}{'p t':>10}{'p W':>10}"]
     for r in rows:
         lines.append(f"{r['object']:<22}{r['grasp']:<10}{r['n']:>3}{f(r['mean_unassisted'], '.4g'):>12}"
-                     f"{f(r['mean_assisted'], '.4g'):>12}{f(r['change_pct'], '+.1f'):>10}"
-                     f"{f(r['ci_low'], '+.1f') + ' to ' + f(r['ci_high'], '+.1f'):>18}"
-                     f"{f(r['p_ttest'], '.3g'):>9}{f(r['p_wilcoxon'], '.3g'):>9}")
+                     f"{f(r['mean_assisted'], '.4g'):>12}{f(r['change_pct'], '+.4g'):>12}"
+                     f"{f(r['ci_low'], '+.4g') + ' to ' + f(r['ci_high'], '+.4g'):>24}"
+                     f"{f(r['p_ttest'], '.3g'):>10}{f(r['p_wilcoxon'], '.3g'):>10}")
     return "\n".join(lines)
 
 
