@@ -431,6 +431,7 @@ def _png(fig) -> bytes:
     import io
 
     buf = io.BytesIO()
+    fig.tight_layout()
     fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
     import matplotlib.pyplot as plt
 

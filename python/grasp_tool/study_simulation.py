@@ -252,6 +252,8 @@ def plot_sweep(rows) -> bytes:
                 ax.plot([1000 * s for s, _ in pts], [c for _, c in pts], marker="o",
                         ls="-" if mu == max(r["mu"] for r in rows) else "--", label=f"{steps} steps, mu {mu:g}")
         ax.axhline(0.0, color="k", lw=0.6)
+        if g == "power":  # changes over orders of magnitude when unassisted grasps barely hold
+            ax.set_yscale("symlog", linthresh=100.0)
         ax.set_title(f"{o}, {g}", fontsize=9)
         ax.set_xlabel("placement noise sigma (mm)", fontsize=8)
         ax.set_ylabel("change with assistance (%)", fontsize=8)

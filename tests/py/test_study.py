@@ -268,3 +268,15 @@ def test_simulate_command_rejects_bad_options(tmp_path):
     assert r.exit_code == 2 and "--sweep-steps" in r.output
     r = CliRunner().invoke(main, ["study", "simulate", "--out", str(tmp_path / "o"), "--sigma", "-1"])
     assert r.exit_code == 2
+
+
+def test_simulate_command_on_a_mesh_file(tmp_path, ycb_dir):
+    out = tmp_path / "o"
+    r = CliRunner().invoke(main, ["study", "simulate", "--out", str(out), "--mesh", str(ycb_dir / "048_hammer.stl"),
+                                  "--units", "m", "--participants", "2", "--trials", "1", "--mu", "0.5",
+                                  "--budget", "300", "--sweep-sigma", "", "--seed", "2"])
+    assert r.exit_code == 0, r.output
+    rows = list(csv.DictReader(io.StringIO((out / "trials.csv").read_text())))
+    assert len(rows) == 2 * 2 * 2  # participants x grasp types x conditions
+    assert {x["object"] for x in rows} == {"048_hammer"} and {x["grasp"] for x in rows} == {"power", "precision"}
+    assert not (out / "sweep.csv").exists()
