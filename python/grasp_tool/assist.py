@@ -43,6 +43,9 @@ class Suggestion:
     checked_gain: float
     force_change: float
     force_gain: float
+    #: With contact regions (``AssistSession(..., regions=)``): is the finger inside the region
+    #: of its assigned target contact (issue 20)? None without regions or without a target.
+    in_region: Optional[bool] = None
 
 
 _SUGGESTION_FIELDS = tuple(f.name for f in fields(Suggestion))
@@ -230,11 +233,14 @@ class AssistSession:
     step: length of the checked step along the improvement direction (m).
     fingers: fingers per frame (default: the target's contact count).
     pose: the pose of the mesh file's frame in the world, set once (see :meth:`set_pose`).
+    regions: the target's contact regions (``grasp_tool.contact_regions`` of the same grasp): each
+        suggestion then says whether its finger is inside the region of its assigned target
+        contact (``in_region``), and the live view draws the regions.
     """
 
     def __init__(self, obj, target, grasp=None, mu=None, *, f_max=None, torque_scale=None,
                  cone_edges=None, external_wrench=None, contact_tolerance=0.003, step=0.002,
-                 fingers=None, pose=None):
+                 fingers=None, pose=None, regions=None):
         if grasp is not None and grasp not in GRASP_TYPES:
             raise ValueError(f"grasp: expected 'power' or 'precision', got {grasp!r}")
         if not hasattr(obj, "vertices") or not hasattr(obj, "faces"):
@@ -260,6 +266,28 @@ class AssistSession:
             np.asarray(getattr(obj, "frame_origin", np.zeros(3)), float))
         if pose is not None:
             self.set_pose(pose)
+        self.regions, self._region_of_target = None, None
+        if regions is not None:
+            self._set_regions(regions)
+
+    def _set_regions(self, regions) -> None:
+        """Contact regions of this target (what grasp_tool.contact_regions returns for it):
+        region k belongs to the target contact nearest its contact sample."""
+        from .regions import ContactRegions
+
+        if not isinstance(regions, ContactRegions):
+            raise ValueError(f"regions: expected what grasp_tool.contact_regions returns, got "
+                             f"{type(regions).__name__}")
+        contacts = np.array([r.points[0] for r in regions.regions], dtype=float)
+        targets = np.asarray(self.target_points, float)
+        if len(contacts) != len(targets):
+            raise ValueError(f"regions: {len(contacts)} regions for a target of {len(targets)} contacts")
+        d = np.linalg.norm(targets[:, None, :] - contacts[None, :, :], axis=2)
+        of_target = d.argmin(axis=1)
+        if len(set(of_target.tolist())) != len(targets) or d.min(axis=1).max() > self.contact_tolerance:
+            raise ValueError("regions: their contacts are not this session's target contacts "
+                             f"(largest distance {d.min(axis=1).max():.4g} m)")
+        self.regions, self._region_of_target = regions, of_target
 
     @property
     def fingers(self) -> int:
@@ -290,6 +318,11 @@ class AssistSession:
     def update(self, points, forces, pose=None, t=None) -> AssistFrame:
         """Score one frame (see the class and docs/assist.md); never raises."""
         frame = AssistFrame._from_raw(self.update_raw(points, forces, pose, t))
+        if self.regions is not None and not frame.error:
+            for i, s in enumerate(frame.suggestions):
+                if s.target_index >= 0:
+                    region = int(self._region_of_target[s.target_index])
+                    s.in_region = bool(frame.in_contact[i]) and self.regions.locate(region, frame.points[i]).inside
         for view in self._views:
             view.publish(frame)  # hands a reference over; never waits for a page
         return frame

@@ -229,6 +229,8 @@ def scene_data(session) -> dict:
         "target": {"points": np.asarray(session.target_points, float).tolist(),
                    "normals": np.asarray(session.target_normals, float).tolist(),
                    "quality": float(session.target_quality)},
+        "regions": [] if getattr(session, "regions", None) is None else
+                   [np.asarray(r.points, float).tolist() for r in session.regions.regions],
         "grasp": session.parameters().get("grasp", "power"),
         "plot_seconds": PLOT_SECONDS,
     }

@@ -217,3 +217,26 @@ def test_optimize_regions_rejects_linf_and_bad_fractions(tmp_path):
                                           "--quiet", *args])
         assert r.exit_code == 2, (args, r.output)
         assert not (tmp_path / "x" / "result.json").exists()
+
+
+def test_assist_suggestions_say_whether_each_finger_is_in_its_region(hammer, hammer_power):
+    cr = gt.contact_regions(hammer, hammer_power, fraction=0.5)
+    session = gt.AssistSession(hammer, hammer_power, regions=cr)
+    target = np.array(session.target_points)
+    frame = session.update(target, [1.0, 1.0, 1.0])
+    assert [s.in_region for s in frame.suggestions] == [True, True, True]
+    # Finger 1 on the sample farthest from every region: outside, the others still inside.
+    pts = hammer.samples.points
+    far = pts[np.argmax(np.min(np.linalg.norm(pts[:, None] - target[None], axis=2), axis=1))]
+    moved = target.copy()
+    moved[0] = far
+    frame = session.update(moved, [1.0, 1.0, 1.0])
+    outside = [i for i, s in enumerate(frame.suggestions) if s.in_region is False]
+    assert outside == [0] and sum(s.in_region is True for s in frame.suggestions) == 2
+    assert frame.to_dict()["suggestions"][0]["in_region"] is False
+    # Without regions the field is None; regions of another grasp are refused.
+    plain = gt.AssistSession(hammer, hammer_power).update(target, [1.0, 1.0, 1.0])
+    assert all(s.in_region is None for s in plain.suggestions)
+    other = gt.optimize(hammer, budget=300, seed=5, grasp="precision")
+    with pytest.raises(ValueError, match="regions"):
+        gt.AssistSession(hammer, hammer_power, regions=gt.contact_regions(hammer, other, fraction=0.5))
