@@ -37,6 +37,9 @@ add_library(grasp_tool STATIC
   cpp/src/search.cpp
   cpp/src/search_paper.cpp
   cpp/src/search_default.cpp
+  cpp/src/search_directions.cpp
+  cpp/src/search_pairs.cpp
+  cpp/src/search_local.cpp
 )
 add_library(grasp_tool::grasp_tool ALIAS grasp_tool)
 target_include_directories(grasp_tool PUBLIC
