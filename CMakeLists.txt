@@ -35,11 +35,13 @@ add_library(grasp_tool STATIC
   cpp/src/sampling.cpp
   cpp/src/builtin_objects.cpp
   cpp/src/search.cpp
+  cpp/src/knn_grid.cpp
   cpp/src/search_paper.cpp
   cpp/src/search_default.cpp
   cpp/src/search_directions.cpp
   cpp/src/search_pairs.cpp
   cpp/src/search_local.cpp
+  cpp/src/search_certificate.cpp
 )
 add_library(grasp_tool::grasp_tool ALIAS grasp_tool)
 target_include_directories(grasp_tool PUBLIC

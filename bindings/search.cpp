@@ -38,7 +38,8 @@ py::dict run_search(const GraspProblem& problem, int contacts, GraspType type,
                     int neighbors, SearchStrategy strategy, std::uint64_t seed,
                     std::int64_t max_evaluations, double max_seconds, int threads, int ggl_size,
                     int population, int generations, double mutation_probability,
-                    double seed_fraction, int starts, const py::object& progress) {
+                    double seed_fraction, int starts, bool certify, double certify_seconds,
+                    const py::object& progress) {
   GraspConstraints c;
   c.max_aperture = max_aperture;
   c.min_spacing = min_spacing;
@@ -61,6 +62,8 @@ py::dict run_search(const GraspProblem& problem, int contacts, GraspType type,
   o.mutation_probability = mutation_probability;
   o.seed_fraction = seed_fraction;
   o.starts = starts;
+  o.certify = certify;
+  o.certify_seconds = certify_seconds;
 
   // Python errors raised by the callback, kept (with the GIL) until the search returns.
   auto error = std::make_shared<std::optional<py::error_already_set>>();
@@ -131,6 +134,22 @@ py::dict run_search(const GraspProblem& problem, int contacts, GraspType type,
   out["ggl_precision"] = ggl_prec;
   out["ggl_force_closure"] = ggl_fc;
   out["stats"] = stats;
+  if (r.certificate.requested) {
+    const SearchCertificate& c = r.certificate;
+    py::dict cert;
+    cert["complete"] = c.complete;
+    cert["upper_bound"] = c.upper_bound;
+    cert["gap"] = c.gap;
+    cert["anchors"] = c.anchors;
+    cert["anchors_done"] = c.anchors_done;
+    cert["evaluations"] = c.evaluations;
+    cert["pairs"] = c.pairs;
+    cert["improved"] = c.improved;
+    cert["seconds"] = c.seconds;
+    out["certificate"] = cert;
+  } else {
+    out["certificate"] = py::none();
+  }
   out["history"] = py::array_t<double>(static_cast<py::ssize_t>(r.history.size()), r.history.data());
   out["allowed_samples"] = sp->allowed_samples().size();
   return out;
@@ -154,6 +173,7 @@ void bind_search(py::module_& m) {
         py::arg("generations") = defaults.generations,
         py::arg("mutation_probability") = defaults.mutation_probability,
         py::arg("seed_fraction") = defaults.seed_fraction, py::arg("starts") = defaults.starts,
+        py::arg("certify") = defaults.certify, py::arg("certify_seconds") = defaults.certify_seconds,
         py::arg("progress") = py::none(),
         "Grasp search over the sample of `problem` (search.hpp); returns a dict of arrays. "
         "Use grasp_tool.optimize().");

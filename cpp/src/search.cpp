@@ -4,6 +4,8 @@
 #include "grasp_tool/search.hpp"
 
 #include "check.hpp"
+#include "knn_grid.hpp"
+#include "search_certificate.hpp"
 #include "search_detail.hpp"
 
 #include <omp.h>
@@ -63,31 +65,10 @@ SearchProblem::SearchProblem(const GraspProblem& problem, int contacts, GraspTyp
     return wrench_norm_[static_cast<std::size_t>(a)] < wrench_norm_[static_cast<std::size_t>(b)];
   });
 
-  // k-nearest allowed neighbours by brute force (O(K L), done once per problem; rows are
-  // independent, so the parallel loop gives the same table for any thread count).
+  // k-nearest allowed neighbours (exact, through a grid: knn_grid.hpp).
   const int L = static_cast<int>(allowed_list_.size());
   knn_k_ = std::max(0, std::min(neighbors, L - 1));
-  knn_.assign(static_cast<std::size_t>(K) * static_cast<std::size_t>(knn_k_), -1);
-  if (knn_k_ > 0) {
-#pragma omp parallel
-    {
-      std::vector<std::pair<double, int>> d(static_cast<std::size_t>(L));
-#pragma omp for schedule(static)
-      for (int i = 0; i < K; ++i) {
-        int used = 0;
-        for (int a = 0; a < L; ++a) {
-          const int j = allowed_list_[static_cast<std::size_t>(a)];
-          if (j == i) continue;
-          d[static_cast<std::size_t>(used++)] = {(P.col(j) - P.col(i)).squaredNorm(), j};
-        }
-        const int k = std::min(knn_k_, used);
-        std::partial_sort(d.begin(), d.begin() + k, d.begin() + used);
-        for (int a = 0; a < k; ++a)
-          knn_[static_cast<std::size_t>(i) * static_cast<std::size_t>(knn_k_) +
-               static_cast<std::size_t>(a)] = d[static_cast<std::size_t>(a)].second;
-      }
-    }
-  }
+  detail::knn_table(P, allowed_list_, knn_k_, knn_);
 }
 
 bool SearchProblem::grasp_ok(const int* idx) const {
@@ -207,6 +188,16 @@ SearchResult optimize_grasp(const SearchProblem& problem, const SearchOptions& o
   if (!(options.seed_fraction > 0 && options.seed_fraction < 1))
     fail("seed_fraction", "a value in (0, 1)", options.seed_fraction);
   if (options.starts < 1) fail("starts", "an integer >= 1", options.starts);
+  if (std::isnan(options.certify_seconds) || options.certify_seconds < 0)
+    fail("certify_seconds", "a value >= 0 (0: no time limit)", options.certify_seconds);
+  if (options.certify) {
+    const bool linf = problem.grasp_problem().options().gws == GwsType::LInfinity;
+    if (problem.contacts() != 3 || problem.type() != GraspType::Power || linf)
+      throw std::invalid_argument(
+          "certify: the certificate covers 3-contact power grasps under the L1 GWS, got " +
+          std::to_string(problem.contacts()) + " contacts, " +
+          (problem.type() == GraspType::Power ? "power" : "precision") + ", " + (linf ? "Linf" : "L1"));
+  }
 
   detail::RunControl control;
   control.start = std::chrono::steady_clock::now();
@@ -220,8 +211,11 @@ SearchResult optimize_grasp(const SearchProblem& problem, const SearchOptions& o
   result.stats.time_limited = control.time_limited.load();
   result.stats.seconds = control.elapsed();
   result.found = !result.ggl.empty();
-  if (result.found) result.best = result.ggl.front();
   if (!control.stop) control.report(true);
+  if (options.certify) detail::run_certificate(problem, options, control, result);
+  result.found = !result.ggl.empty();
+  if (result.found) result.best = result.ggl.front();
+  if (options.certify && !control.stop) control.report(true);
   return result;
 }
 

@@ -345,6 +345,10 @@ def objects(fmt):
               help="Smallest distance between two contacts, in metres (finger width).")
 @click.option("--gws", type=click.Choice(["L1", "Linf"]), default="L1", show_default=True,
               help="Grasp wrench space: L1 (sum of contact forces bounded) or Linf (each bounded).")
+@click.option("--certify", is_flag=True,
+              help="Prove the grasp optimal over the sample (3 contacts, power, L1): exhaustive branch and bound.")
+@click.option("--certify-seconds", type=click.FloatRange(min=0.0, min_open=True), default=None,
+              help="Time limit of --certify in seconds (then the certificate may be incomplete).")
 @click.option("--out", type=click.Path(file_okay=False), default=None,
               help="Output folder (default: a new folder grasp-results/NAME-TIMESTAMP).")
 @click.option("--visuals/--no-visuals", default=True, show_default=True,
@@ -353,7 +357,8 @@ def objects(fmt):
 @click.option("--force", is_flag=True, help="Replace files already in the output folder.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar or log lines on stderr.")
 def optimize(mesh, object_name, samples, scale, units, contacts, mu, grasp, strategy, seed, budget,
-             threads, max_aperture, min_spacing, gws, out, visuals, fmt, force, quiet):
+             threads, max_aperture, min_spacing, gws, certify, certify_seconds, out, visuals, fmt, force,
+             quiet):
     """Search the optimal force-closure grasp of an object, per grasp type and friction."""
     from . import results as R
 
@@ -379,7 +384,8 @@ def optimize(mesh, object_name, samples, scale, units, contacts, mu, grasp, stra
         for m in mu:
             log(f"searching the {g} grasp, mu {_mu_label(m)}")
             res = _search(obj, log, contacts=contacts, mu=m, grasp=g, strategy=strategy, seed=seed,
-                          budget=budget, threads=threads, constraints=constraints or None, gws=gws)
+                          budget=budget, threads=threads, constraints=constraints or None, gws=gws,
+                          **({"certify": True, "certify_seconds": certify_seconds} if certify else {}))
             entry = _entry(obj, res, g, m, rho)
             found_all &= entry["found"]
             entries.append(entry)
@@ -390,6 +396,8 @@ def optimize(mesh, object_name, samples, scale, units, contacts, mu, grasp, stra
         "cone_edges": 8, "f_max": 1.0, "torque_scale": rho,  # the library's defaults
         "constraints": {"max_aperture": max_aperture, "min_spacing": min_spacing},
     }
+    if certify:
+        parameters.update(certify=True, certify_seconds=certify_seconds)
     files = {"result": "result.json", "report": None, "viewer": None}
     doc = R.document(object_=obj_entry, parameters=parameters, results=entries, files=files,
                      version=_version())
@@ -480,6 +488,8 @@ def _entry(obj, res, grasp, mu, rho) -> dict:
         "history": [R.number(q) for q in (getattr(res, "history", None) if getattr(res, "history", None) is not None else [])],
         "visuals": {"images": [], "glb": None},
     }
+    if getattr(res, "certificate", None) is not None:
+        entry["certificate"] = R.certificate(res.certificate)
     if found:
         entry["contacts"] = R.contacts(best.points, best.normals, best.forces, best.indices)
         entry["jacobian"] = _jacobian(best.points, obj.center_of_mass, rho)

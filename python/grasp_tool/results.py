@@ -198,6 +198,13 @@ def stats(s) -> dict:
     return out
 
 
+def certificate(c) -> dict:
+    """The certificate of optimality over the sample (optimize(..., certify=True))."""
+    return {"complete": bool(c.complete), "upper_bound": number(c.upper_bound), "gap": number(c.gap),
+            "anchors": int(c.anchors), "anchors_done": int(c.anchors_done),
+            "evaluations": int(c.evaluations), "improved": bool(c.improved), "seconds": number(c.seconds)}
+
+
 def measures(best) -> dict | None:
     """Both quality measures, the GWS rank and the weakest direction of a found grasp."""
     if best is None:

@@ -118,6 +118,27 @@ class SearchStats:
 
 
 @dataclass
+class Certificate:
+    """Proof of optimality over the sample (``optimize(..., certify=True)``; 3 contacts, power,
+    L1): ``complete`` (the branch and bound over every sample as an anchor ran to its end),
+    ``upper_bound`` (no qualifying grasp over the sample has epsilon above it), ``gap``
+    (``(upper_bound - best epsilon) / upper_bound``, 0 when the returned grasp is proven optimal
+    over the sample), ``anchors``/``anchors_done``, ``evaluations`` (the certificate's own, not in
+    ``stats``), ``pairs`` (candidate pairs the bounds left to rank), ``improved`` (it found a
+    better grasp than the search), ``seconds`` (its wall time)."""
+
+    complete: bool
+    upper_bound: float
+    gap: float
+    anchors: int
+    anchors_done: int
+    evaluations: int
+    pairs: int
+    improved: bool
+    seconds: float
+
+
+@dataclass
 class OptimizeResult:
     """Result for one (mu, grasp type): ``best`` (a Grasp, None when nothing qualified),
     ``ggl`` (GraspTable), ``stats`` (SearchStats), ``history`` (best quality per generation
@@ -134,6 +155,7 @@ class OptimizeResult:
     seed: int
     gws: str
     constraints: Constraints = field(default_factory=Constraints)
+    certificate: Optional[Certificate] = None
 
     @property
     def found(self) -> bool:
@@ -257,7 +279,8 @@ def _external(external_wrench, obj, center, rho, gravity):
 def optimize(obj, *, contacts=3, mu=0.5, grasp="power", strategy="default", seed=0, budget=None,
              threads=None, constraints=None, gws="L1", progress: Optional[Callable] = None,
              f_max=1.0, cone_edges=8, torque_scale=None, external_wrench=None,
-             gravity=(0.0, 0.0, -9.81), ggl_size=None, neighbors=12):
+             gravity=(0.0, 0.0, -9.81), ggl_size=None, neighbors=12, certify=False,
+             certify_seconds=None):
     """Search the optimal force-closure grasp of ``obj`` over its surface sample.
 
     Parameters
@@ -291,6 +314,11 @@ def optimize(obj, *, contacts=3, mu=0.5, grasp="power", strategy="default", seed
         ``gravity`` m/s^2 at the centre of mass): grasps must also resist it (condition 2).
     ggl_size: rows of the returned GGL (None: paper's population, default 64).
     neighbors: k of the sample's kNN graph used by the default strategy's local moves.
+    certify: after the search, prove the best grasp optimal over the sample (or improve it) by
+        an exhaustive branch and bound (every sample as an anchor, pruning only by
+        support-function bounds): ``result.certificate``. 3 contacts, power, L1 only.
+    certify_seconds: None or a time limit (s) of the certificate; when reached it is
+        incomplete and ``certificate.upper_bound`` is the bound reached so far.
 
     Returns
     -------
@@ -321,6 +349,17 @@ def optimize(obj, *, contacts=3, mu=0.5, grasp="power", strategy="default", seed
     boxes, allowed = _boxes_or_mask(c.exclude, k)
     ggl = 0 if ggl_size is None else _int("ggl_size", ggl_size, 1)
     neighbors = _int("neighbors", neighbors, 1)
+    if not isinstance(certify, (bool, np.bool_)):
+        raise ValueError(f"certify: expected True or False, got {certify!r}")
+    if certify and (grasp != "power" or n != 3):
+        raise ValueError("certify: the certificate covers 3-contact power grasps under the L1 GWS, "
+                         f"got contacts={n}, grasp={grasp!r}")
+    cert_seconds = 0.0
+    if certify_seconds is not None:
+        cert_seconds = _real(certify_seconds)
+        if not (math.isfinite(cert_seconds) and cert_seconds > 0):
+            raise ValueError(f"certify_seconds: expected None or a positive number of seconds, "
+                             f"got {certify_seconds!r}")
 
     center = np.asarray(getattr(obj, "center_of_mass", np.zeros(3)), dtype=float).reshape(3)
     rho = float(obj.radius) if torque_scale is None else torque_scale
@@ -340,7 +379,8 @@ def optimize(obj, *, contacts=3, mu=0.5, grasp="power", strategy="default", seed
             raw = _core.optimize_grasp(
                 problem, n, _core.GraspType.Power if t == "power" else _core.GraspType.Precision,
                 max_aperture, min_spacing, boxes, allowed, neighbors, strat, seed, max_evaluations,
-                max_seconds, nthreads, ggl, progress=progress)
+                max_seconds, nthreads, ggl, certify=bool(certify), certify_seconds=cert_seconds,
+                progress=progress)
             results.append(_result(raw, points, normals, options.f_max, m, t, strategy, n, seed,
                                    gws_label, c))
     if len(results) == 1 and not isinstance(mu, (list, tuple, np.ndarray)) and grasp != "both":
@@ -367,6 +407,9 @@ def _result(raw, points, normals, f_max, mu, grasp, strategy, n, seed, gws, cons
                      force_closure=np.asarray(raw["ggl_force_closure"], dtype=bool))
     s = raw["stats"]
     stats = SearchStats(**{f: s[f] for f in SearchStats.__dataclass_fields__})
+    cert = None
+    if raw.get("certificate") is not None:
+        cert = Certificate(**{f: raw["certificate"][f] for f in Certificate.__dataclass_fields__})
     return OptimizeResult(best=best, ggl=ggl, stats=stats, history=np.asarray(raw["history"], dtype=float),
                           mu=mu, grasp=grasp, strategy=strategy, contacts=n, seed=seed, gws=gws,
-                          constraints=constraints)
+                          constraints=constraints, certificate=cert)

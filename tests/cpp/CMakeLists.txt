@@ -33,7 +33,7 @@ grasp_tool_add_test(test_builtin_objects test_builtin_objects.cpp)
 grasp_tool_add_test(test_search test_search.cpp)
 
 # Search internals (issue 17): the private headers of cpp/src, one test per file.
-foreach(t test_search_directions test_search_pairs test_search_local)
+foreach(t test_search_directions test_search_pairs test_search_local test_search_certificate test_knn_grid)
   grasp_tool_add_test(${t} ${t}.cpp)
   target_include_directories(${t} PRIVATE ${PROJECT_SOURCE_DIR}/cpp/src)
 endforeach()

@@ -144,6 +144,28 @@ struct SearchStats {
   bool time_limited = false;       ///< stopped early by max_seconds
 };
 
+/// Certificate of optimality over the sample (SearchOptions::certify; 3 contacts, power, L1):
+/// after the search, a branch and bound over every allowed sample as an anchor (the smallest
+/// sample of a triple), every pair of larger samples listed unless a support-function bound
+/// (a true upper bound of epsilon) is at most the incumbent, candidates evaluated by
+/// decreasing bound until none beats it. No caps on candidates or evaluations.
+struct SearchCertificate {
+  bool requested = false;  ///< certify was set
+  bool complete = false;   ///< the branch and bound ran to its end (no time limit, no cancel)
+  /// No qualifying grasp over the sample has epsilon above this (complete: the best's
+  /// epsilon; incomplete: the larger of that and the bounds of the anchors not finished).
+  double upper_bound = std::numeric_limits<double>::quiet_NaN();
+  /// (upper_bound - best epsilon) / upper_bound: 0 when the best is proven optimal over the
+  /// sample (also when no grasp has epsilon > 0), 1 when nothing was found but could exist.
+  double gap = std::numeric_limits<double>::quiet_NaN();
+  std::int64_t anchors = 0;       ///< allowed samples (anchors) to finish
+  std::int64_t anchors_done = 0;  ///< anchors finished
+  std::int64_t evaluations = 0;   ///< evaluate_grasp() calls of the certificate (not in stats)
+  std::int64_t pairs = 0;         ///< candidate pairs the bounds left to rank
+  bool improved = false;          ///< the certificate found a better grasp than the search
+  double seconds = 0.0;           ///< wall time of the certificate
+};
+
 /// Result of optimize_grasp().
 struct SearchResult {
   /// A qualifying grasp was found (false e.g. when the constraints leave no force-closure
@@ -159,6 +181,8 @@ struct SearchResult {
   /// initial population, then one per generation) or round (default); NaN before the
   /// first qualifying grasp.
   std::vector<double> history;
+  /// Set when SearchOptions::certify was (requested == true).
+  SearchCertificate certificate;
 };
 
 /// Progress callback: (work done, total work) in evaluations, called from the calling
@@ -191,6 +215,13 @@ struct SearchOptions {
   double seed_fraction = 0.1;
   /// Independent local searches started from the best distinct GGL rows.
   int starts = 8;
+
+  /// After the search, prove its best grasp optimal over the sample (or improve it) by an
+  /// exhaustive branch and bound: SearchResult::certificate. Only for 3 contacts, power, L1.
+  bool certify = false;
+  /// Time limit of the certificate in seconds, from its start (0: none); when reached the
+  /// certificate is incomplete and carries the bound reached so far.
+  double certify_seconds = 0.0;
 };
 
 /// Runs a search. Every evaluated grasp respects the constraints, so every returned one
