@@ -1,6 +1,8 @@
 // Python bindings of wrench_space.hpp and quality.hpp: options, problems, evaluation.
 #include "bindings.hpp"
 
+#include <limits>
+
 #include "grasp_tool/quality.hpp"
 #include "grasp_tool/wrench_space.hpp"
 
@@ -150,13 +152,18 @@ void bind_wrench_space(py::module_& m) {
 
   m.def(
       "evaluate_contacts",
-      [](const Contacts& c, const WrenchSpaceOptions& o) {
-        GraspWorkspace ws;
+      [](const Contacts& c, const WrenchSpaceOptions& o, bool volume) {
+        // One workspace per OS thread, reused across calls (no allocation after warm-up).
+        thread_local GraspWorkspace ws;
         WrenchSpaceOptions opts = o;
-        opts.compute_volume = true;  // one grasp: the volume is cheap relative to the call
-        return evaluate_contacts(c, opts, ws);
+        opts.compute_volume = volume;  // the full hull and a determinant per facet: on request
+        // The external margin (condition 2) needs every facet: the full hull then.
+        const EvalMethod method = o.has_external_wrench ? EvalMethod::FullHull : EvalMethod::Fast;
+        ContactQuality q = evaluate_contacts(c, opts, ws, method);
+        if (!volume) q.quality.volume = std::numeric_limits<double>::quiet_NaN();
+        return q;
       },
-      py::arg("contacts"), py::arg("options"));
+      py::arg("contacts"), py::arg("options"), py::arg("volume") = true);
   m.def("evaluate_grasps_arrays", &evaluate_grasps_arrays, py::arg("problem"), py::arg("grasps"),
         py::arg("threads"), py::arg("full_hull"));
   m.def("primitive_wrenches",

@@ -580,7 +580,7 @@ def evaluate(mesh, object_name, samples, scale, units, grasp_file, mu, grasp, ta
             external += np.asarray(_library(gravity_wrench, mass, point=center, center=center,
                                             torque_scale=rho), float)
     q = _library(grasp_quality, points, normals, mu=mu, cone_edges=cone_edges, forces=spec["forces"],
-                 torque_scale=rho, center=center, gws=gws, external_wrench=external)
+                 torque_scale=rho, center=center, gws=gws, external_wrench=external, volume=True)
     fc = bool(q.force_closure)
     value = _value(grasp, q, target) if fc else None
     measures = {

@@ -1,6 +1,8 @@
 """Convex hulls (the C++ QuickHull) with scipy.spatial.ConvexHull-like results."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from . import _core
@@ -22,28 +24,43 @@ class ConvexHull:
         equations: (F, d + 1) ``[normals, -offsets]`` (scipy's ``a . x + c <= 0``).
         neighbors: (F, d) int, ``neighbors[f, j]`` is the facet opposite vertex j of facet f.
         rank: dimension of the affine hull of the points (< d: no facets, volume 0).
-        volume: d-volume of the hull.
+        volume: d-volume of the hull (computed on first access unless convex_hull was asked
+            for it: sum over the facets of |det[v_1 - c, ..., v_d - c]| / d!, c the mean vertex).
         tolerance: absolute tolerance used (relative_tolerance times the largest |coordinate|).
         affine_basis: (rank, d) orthonormal basis of the affine hull, one vector a row.
         affine_origin: (d,) a point of the affine hull (the first input point).
     """
 
-    def __init__(self, points: np.ndarray, raw: dict):
+    def __init__(self, points: np.ndarray, raw: dict, volume: bool = True):
         self.points = points
         self.rank = int(raw["rank"])
-        self.volume = float(raw["volume"])
+        self._volume = float(raw["volume"]) if volume else None
         self.tolerance = float(raw["tolerance"])
         self.simplices = raw["simplices"]
         self.normals = raw["normals"]
         self.offsets = raw["offsets"]
         self.neighbors = raw["neighbors"]
-        self.equations = np.hstack([self.normals, -self.offsets[:, None]])
         self.affine_basis = raw["affine_basis"]
         self.affine_origin = raw["affine_origin"]
         vertices = raw["vertices"]
         if points.shape[1] == 2 and self.rank == 2:
             vertices = _counterclockwise(self.simplices)
         self.vertices = vertices
+
+    @property
+    def equations(self) -> np.ndarray:
+        return np.hstack([self.normals, -self.offsets[:, None]])
+
+    @property
+    def volume(self) -> float:
+        if self._volume is None:  # cones from an interior point over the simplicial facets
+            if self.rank < self.points.shape[1] or len(self.simplices) == 0:
+                self._volume = 0.0
+            else:
+                c = self.points[self.vertices].mean(axis=0)
+                cones = np.abs(np.linalg.det(self.points[self.simplices] - c)).sum()
+                self._volume = float(cones / math.factorial(self.points.shape[1]))
+        return self._volume
 
     @property
     def ndim(self) -> int:
@@ -68,7 +85,7 @@ def _counterclockwise(edges: np.ndarray) -> np.ndarray:
 
 
 def convex_hull(points, *, relative_tolerance: float = 1e-10, neighbors: bool = True,
-                volume: bool = True) -> ConvexHull:
+                volume: bool = False) -> ConvexHull:
     """Convex hull of the rows of ``points`` by our d-dimensional QuickHull.
 
     Args:
@@ -76,7 +93,8 @@ def convex_hull(points, *, relative_tolerance: float = 1e-10, neighbors: bool = 
         relative_tolerance: points within ``relative_tolerance * max|coordinate|`` of the hull
             count as inside (coplanar points, duplicates, near-degenerate sets); see docs/hull.md.
         neighbors: compute ``neighbors``.
-        volume: compute ``volume`` (one d x d determinant per facet).
+        volume: compute ``volume`` in the hull (one determinant per facet); otherwise it is
+            computed from the facets on first access of ``.volume``.
 
     Raises:
         ValueError: points not an (N, d) array with d = 2..8 and N >= 1, or not finite.
@@ -98,4 +116,4 @@ def convex_hull(points, *, relative_tolerance: float = 1e-10, neighbors: bool = 
         what = "NaN" if np.isnan(p[i, j]) else "infinite"
         raise ValueError(f"convex_hull: points[{i}, {j}] is {what}; every coordinate must be finite")
     p = np.ascontiguousarray(p)
-    return ConvexHull(p, _core._convex_hull(p, relative_tolerance, neighbors, volume))
+    return ConvexHull(p, _core._convex_hull(p, relative_tolerance, neighbors, bool(volume)), bool(volume))

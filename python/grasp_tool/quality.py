@@ -85,7 +85,7 @@ def _options(*, cone_edges, f_max, torque_scale, center, gws, external_wrench):
 
 
 def grasp_quality(points, normals, *, mu, torque_scale, cone_edges=8, f_max=1.0, forces=None,
-                  center=(0.0, 0.0, 0.0), gws="L1", external_wrench=None):
+                  center=(0.0, 0.0, 0.0), gws="L1", external_wrench=None, volume=False):
     """Force closure and quality of one grasp given by explicit contacts.
 
     points, normals: (n, 3) contact positions (m) and inward unit normals.
@@ -94,6 +94,9 @@ def grasp_quality(points, normals, *, mu, torque_scale, cone_edges=8, f_max=1.0,
         measured force vectors (N) -- then contacts outside their friction cone are flagged in
         ``.slipping``.
     external_wrench: 6-vector load to resist (condition 2), e.g. gravity_wrench(...).
+    volume: also compute the 6-volume of the GWS (the full hull and one determinant per facet);
+        otherwise ``.volume`` is NaN and, without an external wrench, epsilon comes from the
+        fast path (agreeing with the full hull to 1e-12 of the wrench scale).
     Returns an object with ``force_closure, epsilon, precision, volume, rank, external_ok,
     external_margin, slipping, weakest_direction, normal_forces``.
     """
@@ -121,7 +124,9 @@ def grasp_quality(points, normals, *, mu, torque_scale, cone_edges=8, f_max=1.0,
             raise ValueError(f"forces: expected shape ({n},) or ({n}, 3), got {f.shape}")
     opts = _options(cone_edges=cone_edges, f_max=f_max, torque_scale=torque_scale,
                     center=center, gws=gws, external_wrench=external_wrench)
-    return _core.evaluate_contacts(c, opts)
+    if not isinstance(volume, (bool, np.bool_)):
+        raise ValueError(f"volume: expected True or False, got {volume!r}")
+    return _core.evaluate_contacts(c, opts, bool(volume))
 
 
 class GraspBatch:

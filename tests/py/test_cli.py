@@ -470,7 +470,7 @@ def test_evaluate_matches_grasp_quality(tmp_path):
     points = [c["position"] for c in contacts]
     normals = [list(np.asarray(c["normal"]) / np.linalg.norm(c["normal"])) for c in contacts]
     q = grasp_tool.grasp_quality(points, normals, mu=0.4, forces=[2.0, 1.0, 1.5],
-                                 torque_scale=obj.radius, center=obj.center_of_mass)
+                                 torque_scale=obj.radius, center=obj.center_of_mass, volume=True)
     m = doc["measures"]
     assert m["force_closure"] is True and q.force_closure
     assert (m["epsilon"], m["precision"], m["volume"], m["rank"]) == (

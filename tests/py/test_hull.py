@@ -190,3 +190,15 @@ def test_bad_input_raises_value_error(points, message):
 def test_core_checks_input_too():
     with pytest.raises(ValueError, match="column 1"):
         grasp_tool._core._convex_hull(np.array([[0.0, 0.0], [np.nan, 1.0], [1.0, 0.0]]))
+
+
+def test_volume_on_access_equals_the_volume_computed_in_the_hull():
+    # convex_hull() leaves the volume to the first access of .volume (issue 17); it must agree
+    # with the hull's own computation, in 6-D GWS-like sets and in 3-D.
+    rng = np.random.default_rng(17)
+    for d, n in [(6, 24), (6, 40), (3, 50), (2, 20)]:
+        P = rng.normal(size=(n, d))
+        lazy, eager = convex_hull(P), convex_hull(P, volume=True)
+        assert lazy._volume is None
+        assert lazy.volume == pytest.approx(eager.volume, rel=1e-12)
+        assert lazy.equations.shape == (len(lazy.simplices), d + 1)

@@ -122,8 +122,13 @@ def test_grasp_quality_matches_reference_and_batch(sample):
     assert len(idx) > 0
     for r in idx:
         q = gt.grasp_quality(points[grasps[r]], normals[grasps[r]], mu=0.5, torque_scale=rho,
-                             center=center)
+                             center=center, volume=True)
         assert q.force_closure and q.rank == 6
+        # Without the volume: NaN there, the same force closure and epsilon (fast path).
+        fast = gt.grasp_quality(points[grasps[r]], normals[grasps[r]], mu=0.5, torque_scale=rho,
+                                center=center)
+        assert np.isnan(fast.volume) and fast.force_closure and fast.rank == 6
+        assert fast.epsilon == pytest.approx(q.epsilon, rel=1e-9)
         # grasp_quality builds the full hull (it reports the volume); the batch's fast path
         # finds the same minimum facet by the expanding polytope.
         assert q.epsilon == pytest.approx(batch.epsilon[r], rel=1e-9)
