@@ -212,7 +212,10 @@ SearchResult optimize_grasp(const SearchProblem& problem, const SearchOptions& o
   result.stats.seconds = control.elapsed();
   result.found = !result.ggl.empty();
   if (!control.stop) control.report(true);
-  if (options.certify) detail::run_certificate(problem, options, control, result);
+  if (options.certify) {
+    detail::run_certificate(problem, options, control, result);
+    result.stats.cancelled = control.cancelled.load();  // a cancel during the certificate too
+  }
   result.found = !result.ggl.empty();
   if (result.found) result.best = result.ggl.front();
   if (options.certify && !control.stop) control.report(true);

@@ -105,6 +105,26 @@ TEST(SearchCertificate, TimeLimitGivesAnIncompleteCertificateWithATrueBound) {
   EXPECT_GE(full.best.quality.epsilon, r.best.quality.epsilon);
 }
 
+TEST(SearchCertificate, ACancelDuringTheCertificateLeavesItIncomplete) {
+  const gt::GraspObject o = search_test_object("048_hammer", 1000);
+  const gt::GraspProblem gp = search_test_problem(o, 0.5);
+  const gt::SearchProblem sp(gp, 3, gt::GraspType::Power);
+  gt::SearchOptions so;
+  so.threads = 2;
+  so.max_evaluations = 200;
+  so.certify = true;
+  // The certificate reports progress in anchors (1000 in all; it reports every 50 ms, and takes longer): cancel at its first report.
+  bool seen = false;
+  const gt::SearchResult r = gt::optimize_grasp(sp, so, [&](std::int64_t, std::int64_t total) {
+    if (total == 1000) seen = true;
+    return total != 1000;
+  });
+  EXPECT_TRUE(seen);
+  EXPECT_TRUE(r.stats.cancelled);
+  EXPECT_FALSE(r.certificate.complete);
+  EXPECT_GE(r.certificate.upper_bound, r.best.quality.epsilon);
+}
+
 TEST(SearchCertificate, RefusesProblemsItDoesNotCover) {
   const gt::GraspObject o = search_test_object("hammer", 40);
   gt::SearchOptions so;

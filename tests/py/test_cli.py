@@ -358,7 +358,8 @@ def test_evaluate_a_grasp_file_with_measured_forces(json_run, tmp_path):
     normals = np.array([c["normal"] for c in contacts], dtype=float)
     normals /= np.linalg.norm(normals, axis=1)[:, None]  # evaluate normalises file normals
     q = grasp_tool.grasp_quality([c["position"] for c in contacts], normals, mu=0.5,
-                                 forces=[2.0] * len(contacts), torque_scale=obj.radius, center=obj.center_of_mass)
+                                 forces=[2.0] * len(contacts), torque_scale=obj.radius, center=obj.center_of_mass,
+                                 volume=True)  # evaluate reports the volume: the full hull
     assert doc["measures"]["epsilon"] == float(q.epsilon)
     # Twice the planning force: the wrench space scales by 2, and so does epsilon (docs/conventions.md).
     assert doc["value"] == pytest.approx(2.0, rel=1e-6)
@@ -525,7 +526,8 @@ def test_evaluate_external_load_and_gws(tmp_path):
     assert plain["external_load"] is None and plain["measures"]["external_ok"] is None
     # --gws Linf scores in the L-infinity wrench space.
     linf = json.loads(invoke([*base, "--gws", "Linf"]).stdout)
-    qi = grasp_tool.grasp_quality(points, normals, mu=0.4, torque_scale=rho, center=com, gws="Linf")
+    qi = grasp_tool.grasp_quality(points, normals, mu=0.4, torque_scale=rho, center=com, gws="Linf",
+                                  volume=True)
     assert linf["gws"] == "Linf" and linf["measures"]["epsilon"] == float(qi.epsilon)
     assert linf["measures"]["epsilon"] != plain["measures"]["epsilon"]
 
