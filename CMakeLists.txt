@@ -82,6 +82,7 @@ add_library(grasp_tool_core
   cpp/src/sampling.cpp
   cpp/src/builtin_objects.cpp
   cpp/src/search.cpp
+  cpp/src/knn_grid.cpp
   cpp/src/search_paper.cpp
   cpp/src/search_default.cpp
   cpp/src/surface_index.cpp
@@ -90,6 +91,10 @@ add_library(grasp_tool_core
   cpp/src/facet_weights.hpp
   cpp/src/assist.cpp
   cpp/src/contact_regions.cpp
+  cpp/src/search_directions.cpp
+  cpp/src/search_pairs.cpp
+  cpp/src/search_local.cpp
+  cpp/src/search_certificate.cpp
 )
 add_library(grasp_tool::core ALIAS grasp_tool_core)
 grasp_tool_library(grasp_tool_core core GRASP_TOOL_API export.hpp)

@@ -416,6 +416,11 @@ def _search_options(f):
                      metavar="FRACTION",
                      help="Add each grasp's contact regions: every choice of one point per finger region "
                           "keeps force closure and FRACTION of the quality (docs/regions.md; L1 only)."),
+        click.option("--certify", is_flag=True,
+                     help="Prove the grasp optimal over the sample (3 contacts, power, L1): exhaustive "
+                          "branch and bound."),
+        click.option("--certify-seconds", type=click.FloatRange(min=0.0, min_open=True), default=None,
+                     help="Time limit of --certify in seconds (then the certificate may be incomplete)."),
     ]):
         f = option(f)
     return f
@@ -432,8 +437,8 @@ def _search_options(f):
               help="Replace the files an earlier run of this tool wrote in the output folder.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar or log lines on stderr.")
 def optimize(mesh, object_name, samples, scale, units, contacts, mu, grasp, strategy, seed, budget,
-             threads, max_aperture, min_spacing, f_max, load, mass, gws, out, visuals, regions, fmt,
-             force, quiet):
+             threads, max_aperture, min_spacing, f_max, load, mass, gws, out, visuals, regions, certify,
+             certify_seconds, fmt, force, quiet):
     """Search the optimal force-closure grasp of an object, per grasp type and friction."""
     from . import cli_checks as checks
     from . import results as R
@@ -481,7 +486,8 @@ def optimize(mesh, object_name, samples, scale, units, contacts, mu, grasp, stra
                 log(f"searching the {g} grasp, mu {_mu_label(m, labels)}")
                 res = _search(obj, log, contacts=contacts, mu=m, grasp=g, strategy=strategy, seed=seed,
                               budget=budget, threads=threads, constraints=constraints or None, gws=gws,
-                              f_max=f_max[g], external_wrench=external)
+                              f_max=f_max[g], external_wrench=external,
+                              **({"certify": True, "certify_seconds": certify_seconds} if certify else {}))
                 entry = R.result_entry(obj, res, g, m, rho)
                 entry["f_max"] = f_max[g]
                 entry["min_spacing"] = spacing[g]
@@ -508,6 +514,7 @@ def optimize(mesh, object_name, samples, scale, units, contacts, mu, grasp, stra
             "torque_scale": rho,
             "constraints": {"max_aperture": max_aperture, "min_spacing": min_spacing},
             "regions": regions,
+            **({"certify": True, "certify_seconds": certify_seconds} if certify else {}),
             "external_load": None if external is None else {
                 "force": R.vector(external[:3]), "torque": R.vector(external[3:] * rho),
                 "mass": mass, "load": None if load is None else R.vector(load)},
@@ -695,7 +702,8 @@ def evaluate(mesh, object_name, samples, scale, units, grasp_file, mu, grasp, ta
     # The load in the library's convention [f; tau / rho].
     external = _library(load_wrench, load=load, mass=mass, torque_scale=rho, center=center)
     options = dict(mu=mu, cone_edges=cone_edges, forces=spec.forces, torque_scale=rho, center=center, gws=gws)
-    q = _library(grasp_quality, points, normals, f_max=f_max, external_wrench=external, **options)
+    q = _library(grasp_quality, points, normals, f_max=f_max, external_wrench=external, volume=True,
+                 **options)
     fc = bool(q.force_closure)
     value = _value(grasp, q, target) if fc else None
     measures = {

@@ -210,6 +210,13 @@ def stats(s) -> dict:
     return out
 
 
+def certificate(c) -> dict:
+    """The certificate of optimality over the sample (optimize(..., certify=True))."""
+    return {"complete": bool(c.complete), "upper_bound": number(c.upper_bound), "gap": number(c.gap),
+            "anchors": int(c.anchors), "anchors_done": int(c.anchors_done),
+            "evaluations": int(c.evaluations), "improved": bool(c.improved), "seconds": number(c.seconds)}
+
+
 def measures(best) -> dict | None:
     """Both quality measures, the GWS rank and the weakest direction of a found grasp."""
     if best is None:
@@ -316,6 +323,8 @@ def result_entry(obj, res, grasp: str, mu: float, rho: float) -> dict:
         "history": [number(q) for q in (history if history is not None else [])],
         "visuals": {"images": [], "glb": None},
     }
+    if getattr(res, "certificate", None) is not None:
+        entry["certificate"] = certificate(res.certificate)
     if found:
         entry["contacts"] = contacts(best.points, best.normals, best.forces, best.indices,
                                      file_points=file_positions(obj, best.points))
