@@ -15,7 +15,6 @@ import argparse
 import datetime
 import os
 import platform
-import re
 import statistics
 import subprocess
 import sys
@@ -30,6 +29,7 @@ YCB = ROOT / "tests" / "data" / "ycb"
 sys.path.insert(0, str(ROOT / "tests" / "py"))
 import grasp_tool as gt  # noqa: E402
 from test_quality import ref_quality  # noqa: E402  (the independent scipy reference)
+from bench_doc import write_block  # noqa: E402
 
 BEGIN, END = "<!-- bench_quality:begin -->", "<!-- bench_quality:end -->"
 
@@ -102,14 +102,7 @@ def main(argv=None):
 
     text = render(rows, k, k_ref, repeats, args.quick)
     if args.write:
-        doc = args.write.read_text()
-        block = f"{BEGIN}\n{text}\n{END}"
-        if BEGIN in doc:
-            doc = re.sub(re.escape(BEGIN) + ".*?" + re.escape(END), lambda _: block, doc, flags=re.S)
-        else:
-            doc = doc.replace("## Grasp evaluation (issue 3)\n",
-                              "## Grasp evaluation (issue 3)\n\n" + block + "\n", 1)
-        args.write.write_text(doc)
+        write_block(args.write, BEGIN, END, text, "## Grasp evaluation (issue 3)")
     print(text)
     return 0 if all(r["agree"] for r in rows) else 1
 

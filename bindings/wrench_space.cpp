@@ -99,6 +99,8 @@ void bind_wrench_space(py::module_& m) {
       .def_readwrite("gws", &WrenchSpaceOptions::gws)
       .def_readwrite("has_external_wrench", &WrenchSpaceOptions::has_external_wrench)
       .def_readwrite("external_wrench", &WrenchSpaceOptions::external_wrench)
+      .def_readwrite("load_gws", &WrenchSpaceOptions::load_gws,
+                     "GWS of condition 2: None (the same as gws), GwsType.L1 or GwsType.LInfinity")
       .def_readwrite("relative_tolerance", &WrenchSpaceOptions::relative_tolerance)
       .def_readwrite("compute_volume", &WrenchSpaceOptions::compute_volume);
 

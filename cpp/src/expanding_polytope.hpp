@@ -16,6 +16,8 @@
 #include <Eigen/Core>
 #include <Eigen/LU>
 
+#include "grasp_tool/hull.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -42,8 +44,6 @@ class ExpandingPolytope {
     facets_.clear();
     vertices_.clear();
     heap_.clear();
-    const double stop_tol = 1e-12 * scale;     // support gap that ends the search
-    const double visible_tol = 1e-13 * scale;  // a point this close to a plane does not see it
     for (int k = 0; k < 7; ++k) vertices_.push_back(simplex.col(k));
     // The 7 facets of the simplex: facet k omits vertex k; across the ridge that also omits
     // vertex j lies facet j.
@@ -61,6 +61,48 @@ class ExpandingPolytope {
       push_heap(k);
     }
     out.facets_created = 7;
+    return grow(support, scale, out);
+  }
+
+  /// The same, started from a simplicial polytope Q inside conv(P) with the origin inside:
+  /// the hull of some points of P (a HullResult with its neighbour table), e.g. the L1 hull
+  /// for the L-infinity set, which contains it.
+  /// @param points  6 x N points the hull was built from.
+  template <class Support>
+  bool run(const Eigen::Ref<const Eigen::Matrix<double, 6, Eigen::Dynamic>>& points,
+           const HullResult& hull, Support& support, double scale, Result& out) {
+    facets_.clear();
+    vertices_.clear();
+    heap_.clear();
+    const int F = hull.num_facets();
+    if (hull.dim != 6 || F == 0 || hull.neighbors.size() != static_cast<std::size_t>(F) * 6 ||
+        hull.vertices.size() >= 65535)
+      return false;
+    local_.assign(static_cast<std::size_t>(hull.num_points), -1);
+    for (int v : hull.vertices) {
+      local_[static_cast<std::size_t>(v)] = static_cast<int>(vertices_.size());
+      vertices_.push_back(points.col(v));
+    }
+    for (int f = 0; f < F; ++f) {
+      Facet g;
+      for (int k = 0; k < 6; ++k) {
+        g.v[k] = local_[static_cast<std::size_t>(hull.facets[static_cast<std::size_t>(6 * f + k)])];
+        g.nb[k] = hull.neighbors[static_cast<std::size_t>(6 * f + k)];
+        if (g.v[k] < 0 || g.nb[k] < 0) return false;
+      }
+      if (!plane(g)) return false;
+      facets_.push_back(g);
+      push_heap(f);
+    }
+    out.facets_created = F;
+    return grow(support, scale, out);
+  }
+
+ private:
+  template <class Support>
+  bool grow(Support& support, double scale, Result& out) {
+    const double stop_tol = 1e-12 * scale;     // support gap that ends the search
+    const double visible_tol = 1e-13 * scale;  // a point this close to a plane does not see it
     int stamp = 0;
     while (!heap_.empty()) {
       std::pop_heap(heap_.begin(), heap_.end(), HeapOrder{});
@@ -159,7 +201,6 @@ class ExpandingPolytope {
     return false;
   }
 
- private:
   struct Facet {
     int v[6];
     int nb[6];
@@ -194,6 +235,7 @@ class ExpandingPolytope {
   }
 
   std::vector<Facet> facets_;
+  std::vector<int> local_;  // hull point index -> vertex id (the hull start)
   std::vector<Vec6, Eigen::aligned_allocator<Vec6>> vertices_;
   std::vector<std::pair<double, int>> heap_;
   std::vector<int> visible_;

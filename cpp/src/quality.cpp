@@ -8,11 +8,16 @@
 // origin is outside conv(W) has a facet with b <= 0 < tol, so the full hull would reject it
 // too; the expanding polytope returns the hull's minimum facet offset to 1e-12 * scale: both
 // methods give the same answers (tested on >= 10k grasps).
+// L-infinity (the Minkowski sum of the contacts' conv({0} U {w_ij})): condition 1 is decided
+// on the L1 set (the same condition), epsilon by the expanding polytope on its support
+// function sum_i max(0, max_j u . w_ij), precision by branch and bound; its (m + 1)^n points
+// are formed only for a full hull (fallback, volume, EvalMethod::FullHull).
 #include "grasp_tool/quality.hpp"
 
 #include "check.hpp"
 #include "expanding_polytope.hpp"
 #include "min_norm_point.hpp"
+#include "minkowski_precision.hpp"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
@@ -43,12 +48,13 @@ FastPathStats& FastPathStats::operator+=(const FastPathStats& o) {
 
 struct GraspWorkspace::Impl {
   WrenchMatrix primitive;  // 6 x (n m): the primitive wrenches of the grasp
-  WrenchMatrix sums;       // 6 x m^n: the L-infinity point set
+  WrenchMatrix sums;       // 6 x (m+1)^n: the L-infinity point set (full-hull path only)
   Eigen::Matrix3Xd positions;  // 3 x n contact positions (for the contact-pair certificate)
   const WrenchMatrix* points = &primitive;  // the GWS point set of the last evaluation
   HullWorkspace hull_ws;
   HullResult hull;
   detail::ExpandingPolytope expanding;
+  detail::MinkowskiPrecision precision;  // the L-infinity precision measure
   Eigen::VectorXd forces_used;  // evaluate_contacts
 };
 
@@ -106,8 +112,9 @@ int fast_rank(const Eigen::Ref<const WrenchMatrix>& w) {
 }
 
 /// Linear minimisation oracle over the rows [row0, row0 + D) of a GWS point set shifted by
-/// `shift`: the L1 set (a scan of the primitive wrenches) or the L-infinity Minkowski sum
-/// (the sum of per-contact minimisers), so the m^n sums are never formed here.
+/// `shift`: the L1 set (a scan of the primitive wrenches) or the L-infinity Minkowski sum of
+/// conv({0} U {w_i1..w_im}) (per contact its minimiser, or 0 when every edge is above 0), so
+/// the (m + 1)^n sums are never formed here.
 template <int D>
 struct Oracle {
   using Vec = Eigen::Matrix<double, D, 1>;
@@ -135,8 +142,8 @@ struct Oracle {
     }
     p = shift;
     for (int i = 0; i < n; ++i) {
-      double best = std::numeric_limits<double>::infinity();
-      int arg = 0;
+      double best = 0.0;  // the contact's zero force
+      int arg = -1;
       for (int j = 0; j < m; ++j) {
         const double* c = data + 6 * (i * m + j) + row0;
         double v = 0.0;
@@ -146,11 +153,12 @@ struct Oracle {
           arg = j;
         }
       }
-      p += Eigen::Map<const Vec>(data + 6 * (i * m + arg) + row0);
+      if (arg >= 0) p += Eigen::Map<const Vec>(data + 6 * (i * m + arg) + row0);
     }
     return x.dot(p);
   }
 
+  /// A point of the set to start from (not the origin: a start at x = 0 ends at once).
   Vec start() const {
     Vec p = shift;
     if (!minkowski) return p + Eigen::Map<const Vec>(data + row0);
@@ -252,110 +260,248 @@ bool nearest_facet(const WrenchMatrix& prim, int n, int m, bool minkowski, const
   return epa.run(c.simplex, support, scale, r);
 }
 
-/// Fills the hull-derived fields of q (condition 1 and 2, epsilon, weakest direction).
+/// The figures of a hull taken as the GWS: full-dimensional, its minimum facet offset and
+/// that facet, and (with `ext`) the margin min_k (b_k + a_k . ext) of -ext.
+struct HullFigures {
+  bool full = false;
+  double bmin = 0.0;
+  int arg = 0;
+  double margin = std::numeric_limits<double>::quiet_NaN();
+};
+
+HullFigures hull_figures(const HullResult& hull, int rank, const Wrench* ext) {
+  HullFigures h;
+  h.full = hull.rank == 6 && hull.num_facets() > 0 && rank == 6;
+  if (!h.full) return h;
+  h.bmin = hull.offsets[0];
+  for (int f = 1; f < hull.num_facets(); ++f)
+    if (hull.offsets[static_cast<std::size_t>(f)] < h.bmin) {
+      h.bmin = hull.offsets[static_cast<std::size_t>(f)];
+      h.arg = f;
+    }
+  if (ext) {
+    h.margin = std::numeric_limits<double>::infinity();
+    for (int f = 0; f < hull.num_facets(); ++f) {
+      const Eigen::Map<const Wrench> a(hull.normals.data() + 6 * f);
+      h.margin = std::min(h.margin, hull.offsets[static_cast<std::size_t>(f)] + a.dot(*ext));
+    }
+  }
+  return h;
+}
+
+Wrench facet_normal(const HullResult& hull, int f) {
+  return Eigen::Map<const Wrench>(hull.normals.data() + 6 * f);
+}
+
+/// Condition 2 from HullFigures computed with the external wrench.
+void set_external(const HullFigures& h, double tol, GraspQuality& q) {
+  q.external_ok = h.full && h.margin > tol;
+  if (h.full) q.external_margin = h.margin;
+}
+
+/// Fills the hull-derived fields of q (condition 1 and 2, epsilon, weakest direction), the
+/// hull being that of the GWS.
 void fill_from_hull(const HullResult& hull, const WrenchSpaceOptions& o, double scale,
                     GraspQuality& q) {
   q.num_facets = hull.num_facets();
   q.volume = o.compute_volume ? hull.volume : 0.0;
   const double tol = o.relative_tolerance * scale;
-  const bool full = hull.rank == 6 && hull.num_facets() > 0 && q.rank == 6;
-  if (full) {
-    int arg = 0;
-    double bmin = hull.offsets[0];
-    for (int f = 1; f < hull.num_facets(); ++f)
-      if (hull.offsets[static_cast<std::size_t>(f)] < bmin) {
-        bmin = hull.offsets[static_cast<std::size_t>(f)];
-        arg = f;
-      }
-    q.force_closure = bmin > tol;
-    if (q.force_closure) {
-      q.epsilon = bmin;
-      q.weakest_direction = Eigen::Map<const Wrench>(hull.normals.data() + 6 * arg);
-    }
+  const HullFigures h = hull_figures(hull, q.rank, o.has_external_wrench ? &o.external_wrench : nullptr);
+  q.force_closure = h.full && h.bmin > tol;
+  if (q.force_closure) {
+    q.epsilon = h.bmin;
+    q.weakest_direction = facet_normal(hull, h.arg);
   }
-  if (o.has_external_wrench) {
-    if (full) {
-      double margin = std::numeric_limits<double>::infinity();
-      for (int f = 0; f < hull.num_facets(); ++f) {
-        const Eigen::Map<const Wrench> a(hull.normals.data() + 6 * f);
-        margin = std::min(margin, hull.offsets[static_cast<std::size_t>(f)] + a.dot(o.external_wrench));
-      }
-      q.external_margin = margin;
-      q.external_ok = margin > tol;
-    } else {
-      q.external_ok = false;
-    }
+  if (o.has_external_wrench) set_external(h, tol, q);
+}
+
+/// Distance from -shift to the boundary of the L-infinity set by the expanding polytope:
+/// from the simplex of `c` when it has one (points of the L1 set are points of the
+/// L-infinity set), else, or when that fails numerically, from the simplex Wolfe's algorithm
+/// ends with on the L-infinity set itself (the origin is deeper inside it than inside the L1
+/// set, so its corral is usually full). False: -shift is outside (`outside` set), or no
+/// simplex worked (the caller builds the hull of the (m + 1)^n points).
+bool linf_distance(const WrenchMatrix& prim, int n, int m, const Wrench& shift, double scale,
+                   const Certificate* c, detail::ExpandingPolytope& epa,
+                   detail::ExpandingPolytope::Result& r, bool& outside) {
+  outside = false;
+  if (c && nearest_facet(prim, n, m, true, shift, scale, *c, epa, r)) return true;
+  Oracle<6> full{prim.data(), n, m, 0, true, shift};
+  detail::MinNormPoint<6> mnp;
+  if (mnp.separated(full, full.start(), kSeparationMargin * scale, scale * scale)) {
+    outside = true;
+    return false;
   }
+  if (!(mnp.size == 7 && (mnp.lambda.array() > 1e-12).all())) return false;
+  Certificate own;
+  own.has_simplex = true;
+  own.simplex = mnp.corral;
+  return nearest_facet(prim, n, m, true, shift, scale, own, epa, r);
+}
+
+/// Condition 1 and epsilon by the expanding polytope (the origin not certified outside the
+/// L1 set; c is the L1 6-D test's outcome). Under L-infinity, condition 1 is decided on the
+/// L1 set: it is the same condition (the origin is interior to either set iff the primitive
+/// wrenches positively span R^6), so deciding it there makes the two GWS agree exactly, at
+/// the tolerance too. eps_L1 >= eps_Linf / n, so a clear L-infinity epsilon decides it alone.
+bool fast_power(const WrenchMatrix& prim, int n, int m, bool linf, double scale1,
+                double scale_inf, double tol1, const Certificate& c, detail::ExpandingPolytope& epa,
+                GraspQuality& q) {
+  detail::ExpandingPolytope::Result r;
+  bool outside = false;
+  const bool ok = linf ? linf_distance(prim, n, m, Wrench::Zero(), scale_inf, &c, epa, r, outside)
+                       : nearest_facet(prim, n, m, false, Wrench::Zero(), scale1, c, epa, r);
+  if (!ok) return false;  // (outside the L-infinity set cannot happen: the L1 test let it in)
+  bool fc = r.epsilon > tol1;
+  if (linf && !(r.epsilon > n * tol1 + 1e-12 * scale_inf)) {
+    detail::ExpandingPolytope::Result r1;
+    if (!nearest_facet(prim, n, m, false, Wrench::Zero(), scale1, c, epa, r1)) return false;
+    fc = r1.epsilon > tol1;
+  }
+  q.force_closure = fc;
+  if (fc) {
+    q.epsilon = r.epsilon;
+    q.weakest_direction = r.direction;
+  }
+  return true;
 }
 
 /// Evaluates the grasp whose primitive wrenches (6 x n m) are in w.primitive.
 GraspQuality evaluate_primitive(const WrenchSpaceOptions& o, int n, GraspWorkspace::Impl& w,
                                 FastPathStats& stats, EvalMethod method) {
   const int m = o.cone_edges;
-  const bool minkowski = o.gws == GwsType::LInfinity;
+  const bool linf = o.gws == GwsType::LInfinity;
+  const bool ext = o.has_external_wrench;
+  const bool load_linf = ext && o.load_gws.value_or(o.gws) == GwsType::LInfinity;
   GraspQuality q;
   ++stats.evaluated;
-  if (minkowski) {
-    minkowski_sum_wrenches(w.primitive, n, w.sums);
-    w.points = &w.sums;
-  } else {
-    w.points = &w.primitive;
-  }
-  const WrenchMatrix& pts = *w.points;
-  const double scale = pts.cols() ? std::sqrt(pts.colwise().squaredNorm().maxCoeff()) : 0.0;
-  q.precision = scale;
-  q.rank = scale > 0 ? fast_rank(pts) : 0;
+  w.points = &w.primitive;
+  const WrenchMatrix& prim = w.primitive;
+  const double scale1 = prim.cols() ? std::sqrt(prim.colwise().squaredNorm().maxCoeff()) : 0.0;
+  // The L-infinity set's scale is its precision measure, computed exactly without its
+  // (m + 1)^n points (minkowski_precision.hpp).
+  const double scale_inf =
+      (linf || load_linf) && scale1 > 0 ? w.precision.run(prim.data(), n, m) : scale1;
+  q.precision = linf ? scale_inf : scale1;
+  // Both sets span the linear span of the primitive wrenches.
+  q.rank = scale1 > 0 ? fast_rank(prim) : 0;
   if (q.rank < 6) {
     q.stage = DecisionStage::Degenerate;
-    q.external_ok = !o.has_external_wrench;
+    q.external_ok = !ext;
     ++stats.degenerate;
     return q;
   }
+  const double tol1 = o.relative_tolerance * scale1;
+  const double scale_load = load_linf ? scale_inf : scale1;
+  const double tol_load = o.relative_tolerance * scale_load;
   if (method == EvalMethod::Fast) {
     Certificate c1, c2;
-    certify_outside(w.primitive, n, m, minkowski, Wrench::Zero(), scale, o.relative_tolerance * scale, w.positions, o, c1);
-    if (o.has_external_wrench)
-      certify_outside(w.primitive, n, m, minkowski, o.external_wrench, scale, o.relative_tolerance * scale, w.positions, o, c2);
+    certify_outside(prim, n, m, false, Wrench::Zero(), scale1, tol1, w.positions, o, c1);
+    if (ext)
+      certify_outside(prim, n, m, load_linf, o.external_wrench, scale_load, tol_load, w.positions, o, c2);
     const bool out1 = c1.stage != DecisionStage::FullHull;
-    const bool out2 = o.has_external_wrench && c2.stage != DecisionStage::FullHull;
-    if (out1 && (!o.has_external_wrench || out2)) {
+    const bool out2 = ext && c2.stage != DecisionStage::FullHull;
+    if (out1 && (!ext || out2)) {
       q.stage = c1.stage;
-      q.external_ok = !o.has_external_wrench;
+      q.external_ok = !ext;
       if (c1.stage == DecisionStage::ForceTest) ++stats.rejected_force;
       if (c1.stage == DecisionStage::TorqueTest) ++stats.rejected_torque;
       if (c1.stage == DecisionStage::ExactTest) ++stats.rejected_exact;
       return q;
     }
     if (!o.compute_volume) {
-      const double tol = o.relative_tolerance * scale;
-      detail::ExpandingPolytope::Result r1, r2;
-      const bool ok1 = out1 || nearest_facet(w.primitive, n, m, minkowski, Wrench::Zero(), scale, c1, w.expanding, r1);
-      const bool ok2 = !o.has_external_wrench || out2 ||
-                       nearest_facet(w.primitive, n, m, minkowski, o.external_wrench, scale, c2, w.expanding, r2);
+      const bool ok1 = out1 || fast_power(prim, n, m, linf, scale1, scale_inf, tol1, c1, w.expanding, q);
+      bool ok2 = !ext || out2;
+      if (ext) q.external_ok = false;
+      if (ext && !out2) {
+        detail::ExpandingPolytope::Result r2;
+        bool outside = false;
+        const bool ok = load_linf
+            ? linf_distance(prim, n, m, o.external_wrench, scale_load, &c2, w.expanding, r2, outside)
+            : nearest_facet(prim, n, m, false, o.external_wrench, scale_load, c2, w.expanding, r2);
+        ok2 = ok || outside;
+        if (ok) {
+          q.external_ok = r2.epsilon > tol_load;
+          q.external_margin = r2.epsilon;
+        }
+      }
       if (ok1 && ok2) {
         q.stage = DecisionStage::NearestFacet;
-        q.force_closure = !out1 && r1.epsilon > tol;
-        if (q.force_closure) {
-          q.epsilon = r1.epsilon;
-          q.weakest_direction = r1.direction;
-          ++stats.force_closure;
-        }
-        if (o.has_external_wrench) {
-          q.external_ok = !out2 && r2.epsilon > tol;
-          if (!out2) q.external_margin = r2.epsilon;
-        }
+        if (q.force_closure) ++stats.force_closure;
         ++stats.nearest_facet;
         return q;
       }
+      const double precision = q.precision;  // the full hulls below decide afresh
+      q = GraspQuality{};
+      q.precision = precision;
+      q.rank = 6;
     }
   }
+  // The full hulls: the L1 one decides condition 1 (and gives the L1 figures). The
+  // L-infinity figures come from the expanding polytope when the fast path falls back here,
+  // and from the hull of the (m + 1)^n sums only when that fails, when the volume is asked
+  // for, or with EvalMethod::FullHull (the reference).
+  const bool fast_linf = method == EvalMethod::Fast && !o.compute_volume;
   HullOptions ho;
-  ho.compute_neighbors = false;
-  ho.compute_volume = o.compute_volume;
-  convex_hull(pts, ho, w.hull_ws, w.hull);
+  ho.compute_neighbors = linf && fast_linf;  // the expanding polytope starts from this hull
+  ho.compute_volume = o.compute_volume && !linf;
+  convex_hull(prim, ho, w.hull_ws, w.hull);
   ++stats.full_hull;
   q.stage = DecisionStage::FullHull;
-  fill_from_hull(w.hull, o, scale, q);
+  const HullFigures h1 = hull_figures(w.hull, q.rank, ext && !load_linf ? &o.external_wrench : nullptr);
+  q.num_facets = w.hull.num_facets();
+  q.force_closure = h1.full && h1.bmin > tol1;
+  if (!linf) {
+    q.volume = o.compute_volume ? w.hull.volume : 0.0;
+    if (q.force_closure) {
+      q.epsilon = h1.bmin;
+      q.weakest_direction = facet_normal(w.hull, h1.arg);
+    }
+  }
+  if (ext && !load_linf) set_external(h1, tol1, q);
+  bool need_eps = linf && q.force_closure;
+  bool need_ext = load_linf;
+  if (fast_linf) {
+    detail::ExpandingPolytope::Result r;
+    bool outside = false;
+    if (need_eps) {
+      // Start from the L1 hull (inside the L-infinity set, the origin inside it), else from
+      // Wolfe's corral on the L-infinity set.
+      Oracle<6> oracle{prim.data(), n, m, 0, true, Wrench::Zero()};
+      auto support = [&oracle](const Wrench& a, Wrench& s) { return -oracle(-a, s); };
+      if (w.expanding.run(prim, w.hull, support, scale_inf, r) ||
+          linf_distance(prim, n, m, Wrench::Zero(), scale_inf, nullptr, w.expanding, r, outside)) {
+        q.epsilon = r.epsilon;
+        q.weakest_direction = r.direction;
+        need_eps = false;
+      }
+    }
+    if (need_ext) {
+      if (linf_distance(prim, n, m, o.external_wrench, scale_inf, nullptr, w.expanding, r, outside)) {
+        q.external_ok = r.epsilon > tol_load;
+        q.external_margin = r.epsilon;
+        need_ext = false;
+      } else if (outside) {
+        q.external_ok = false;
+        need_ext = false;
+      }
+    }
+  }
+  if (need_eps || need_ext || (linf && o.compute_volume)) {
+    minkowski_sum_wrenches(prim, n, w.sums);
+    ho.compute_volume = o.compute_volume && linf;
+    convex_hull(w.sums, ho, w.hull_ws, w.hull);
+    const HullFigures hi = hull_figures(w.hull, q.rank, load_linf ? &o.external_wrench : nullptr);
+    q.num_facets = w.hull.num_facets();
+    if (linf) {
+      q.volume = o.compute_volume ? w.hull.volume : 0.0;
+      if (q.force_closure && hi.full) {
+        q.epsilon = hi.bmin;
+        q.weakest_direction = facet_normal(w.hull, hi.arg);
+      }
+    }
+    if (load_linf) set_external(hi, tol_load, q);
+  }
   if (q.force_closure) ++stats.force_closure;
   return q;
 }

@@ -10,7 +10,7 @@
 // The best response is cheap because most candidates are decided without an evaluation
 // by a support-function bound (docs/conventions.md, branch and bound): a ball of radius
 // eps around the origin inside W means h_W(u) >= eps for every unit u, and
-// h_W(u) = max_i max_j u . w_ij (L1) or sum_i max_j u . w_ij (L-infinity). Each task keeps
+// h_W(u) = max_i max_j u . w_ij (L1) or sum_i max(0, max_j u . w_ij) (L-infinity). Each task keeps
 // a set of directions (the 12 coordinate axes, then the weakest-facet normals of grasps it
 // evaluates) with the support of every sample along each, so the bound of a candidate is
 // |directions| max operations. For precision under L1 the measure itself is the largest
@@ -84,12 +84,17 @@ inline bool sweep_applies(const Shared& sh) {
   return sh.n == 3 && sh.type == GraspType::Power && !sh.linf;
 }
 
-/// Support of every sample along u: out[k] = max_j u . w_kj.
+/// Support of every sample along u: out[k] = max_j u . w_kj (L1), or under L-infinity the
+/// support of the contact's conv({0} U {w_kj}), max(0, max_j u . w_kj), whose sum over the
+/// contacts is the support of the Minkowski sum.
 void sample_support(const Shared& sh, const Wrench& u, Eigen::RowVectorXd& buf, double* out) {
   const WrenchMatrix& W = sh.problem->grasp_problem().sample_wrenches();
   buf.noalias() = u.transpose() * W;
   const Eigen::Map<const Eigen::MatrixXd> M(buf.data(), sh.m, sh.K);
-  Eigen::Map<Eigen::RowVectorXd>(out, sh.K) = M.colwise().maxCoeff();
+  if (sh.linf)
+    Eigen::Map<Eigen::RowVectorXd>(out, sh.K) = M.colwise().maxCoeff().cwiseMax(0.0);
+  else
+    Eigen::Map<Eigen::RowVectorXd>(out, sh.K) = M.colwise().maxCoeff();
 }
 
 Key exact_key(const Shared& sh, const GraspQuality& q, const int* idx) {

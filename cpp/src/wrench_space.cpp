@@ -124,19 +124,20 @@ void minkowski_sum_wrenches(const Eigen::Ref<const WrenchMatrix>& primitive, int
                           std::to_string(primitive.cols()), n);
   const int m = static_cast<int>(primitive.cols() / n);
   double total = 1;
-  for (int i = 0; i < n; ++i) total *= m;
+  for (int i = 0; i < n; ++i) total *= m + 1;
   if (m < 1 || total > double(1 << 20))
-    detail::fail("primitive", "m^n <= 2^20 Minkowski sum points", total);
+    detail::fail("primitive", "(m + 1)^n <= 2^20 Minkowski sum points", total);
   const Eigen::Index count = static_cast<Eigen::Index>(total);
   out.resize(6, count);
-  // Column index = sum_i j_i m^i: build by doubling up, contact by contact.
+  // Column index = sum_i k_i (m + 1)^i: contact by contact, the block with k_i = 0 is the
+  // sums so far (contact i adds nothing); block k_i = j + 1 adds w_ij to each of them.
   out.col(0).setZero();
   Eigen::Index filled = 1;
   for (int i = 0; i < n; ++i) {
     for (int j = m - 1; j >= 0; --j)
       for (Eigen::Index q = 0; q < filled; ++q)
-        out.col(j * filled + q) = out.col(q) + primitive.col(i * m + j);
-    filled *= m;
+        out.col((j + 1) * filled + q) = out.col(q) + primitive.col(i * m + j);
+    filled *= m + 1;
   }
 }
 

@@ -18,6 +18,9 @@ import click
 EXIT_OK, EXIT_INTERNAL, EXIT_INPUT, EXIT_NO_GRASP = 0, 1, 2, 3
 UNITS = ("mm", "cm", "m", "in")
 GRASPS = ("power", "precision")
+# Version of the GWS definitions written into the outputs: 2 since the L-infinity set includes
+# each contact's zero force (issue 21; results of --gws Linf written before are wrong).
+GWS_DEFINITION = 2
 
 
 class InputError(Exception):
@@ -386,7 +389,8 @@ def optimize(mesh, object_name, samples, scale, units, contacts, mu, grasp, stra
 
     parameters = {
         "contacts": contacts, "mu": list(mu), "grasp": grasps, "strategy": strategy, "seed": seed,
-        "budget": budget, "threads": threads, "gws": gws, "samples": samples,
+        "budget": budget, "threads": threads, "gws": gws, "gws_definition": GWS_DEFINITION,
+        "samples": samples,
         "cone_edges": 8, "f_max": 1.0, "torque_scale": rho,  # the library's defaults
         "constraints": {"max_aperture": max_aperture, "min_spacing": min_spacing},
     }
@@ -541,16 +545,23 @@ GRASP_FORMAT = "grasp-tool-grasp"
 @click.option("--mass", type=click.FloatRange(min=0.0), default=None,
               help="Object mass in kg: its weight (-z, 9.81 m/s^2, at the centre of mass) is "
                    "added to the external load.")
+@click.option("--load-gws", type=click.Choice(["L1", "Linf"]), default=None,
+              help="GWS condition 2 is judged on (default: --gws). L1: all fingers together "
+                   "push with one f_max; Linf: each finger up to f_max (can these fingers hold "
+                   "this load).")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the surface sample.")
 @_format_option
 def evaluate(mesh, object_name, samples, scale, units, grasp_file, mu, grasp, target, cone_edges, gws,
-             load, mass, seed, fmt):
+             load, mass, load_gws, seed, fmt):
     """Score a given grasp (contacts, optional measured forces) with every measure."""
     import numpy as np
 
     from . import grasp_quality, gravity_wrench
     from . import results as R
 
+    if load_gws is not None and load is None and mass is None:
+        raise click.UsageError("--load-gws: expected --load or --mass with it (it chooses the "
+                               "GWS of condition 2), got neither")
     spec = _read_grasp_file(grasp_file, grasp, mu)
     grasp = grasp or spec["grasp"] or "power"
     mu = mu if mu is not None else spec["mu"] if spec["mu"] is not None else 0.5
@@ -570,7 +581,8 @@ def evaluate(mesh, object_name, samples, scale, units, grasp_file, mu, grasp, ta
             external += np.asarray(_library(gravity_wrench, mass, point=center, center=center,
                                             torque_scale=rho), float)
     q = _library(grasp_quality, points, normals, mu=mu, cone_edges=cone_edges, forces=spec["forces"],
-                 torque_scale=rho, center=center, gws=gws, external_wrench=external)
+                 torque_scale=rho, center=center, gws=gws, external_wrench=external,
+                 load_gws=load_gws)
     fc = bool(q.force_closure)
     value = _value(grasp, q, target) if fc else None
     measures = {
@@ -586,9 +598,10 @@ def evaluate(mesh, object_name, samples, scale, units, grasp_file, mu, grasp, ta
     }
     doc = {
         "object": obj_entry, "grasp_file": str(grasp_file), "grasp": grasp, "mu": float(mu),
-        "cone_edges": cone_edges, "gws": gws, "torque_scale": rho,
+        "cone_edges": cone_edges, "gws": gws, "gws_definition": GWS_DEFINITION, "torque_scale": rho,
         "external_load": None if external is None else {
-            "force": R.vector(external[:3]), "torque": R.vector(external[3:] * rho)},
+            "force": R.vector(external[:3]), "torque": R.vector(external[3:] * rho),
+            "gws": load_gws or gws},
         "contacts": R.contacts(points, normals, spec["forces"]),
         "normals_from_mesh": spec["normals"] is None,
         "measures": measures, "jacobian": _jacobian(points, center, rho),

@@ -71,7 +71,17 @@ def _gws(value):
     return table[key]
 
 
-def _options(*, cone_edges, f_max, torque_scale, center, gws, external_wrench):
+def _load_gws(value):
+    """None (condition 2 on the GWS itself) or 'L1' / 'Linf'."""
+    if value is None:
+        return None
+    try:
+        return _gws(value)
+    except ValueError:
+        raise ValueError(f"load_gws: expected None, 'L1' or 'Linf', got {value!r}") from None
+
+
+def _options(*, cone_edges, f_max, torque_scale, center, gws, external_wrench, load_gws=None):
     o = _core.WrenchSpaceOptions()
     o.cone_edges = _cone_edges(cone_edges)
     o.f_max = _positive("f_max", f_max)
@@ -81,11 +91,12 @@ def _options(*, cone_edges, f_max, torque_scale, center, gws, external_wrench):
     if external_wrench is not None:
         o.has_external_wrench = True
         o.external_wrench = _vector("external_wrench", external_wrench, 6)
+    o.load_gws = _load_gws(load_gws)
     return o
 
 
 def grasp_quality(points, normals, *, mu, torque_scale, cone_edges=8, f_max=1.0, forces=None,
-                  center=(0.0, 0.0, 0.0), gws="L1", external_wrench=None):
+                  center=(0.0, 0.0, 0.0), gws="L1", external_wrench=None, load_gws=None):
     """Force closure and quality of one grasp given by explicit contacts.
 
     points, normals: (n, 3) contact positions (m) and inward unit normals.
@@ -93,7 +104,13 @@ def grasp_quality(points, normals, *, mu, torque_scale, cone_edges=8, f_max=1.0,
     forces: None (every contact pushes with f_max), n measured normal forces (N), or (n, 3)
         measured force vectors (N) -- then contacts outside their friction cone are flagged in
         ``.slipping``.
+    gws: "L1" (the sum of the normal forces is at most f_max) or "Linf" (each contact's normal
+        force is between 0 and f_max: the Minkowski sum over contacts of conv({0} U cone edges)).
+        Force closure is the same under both; epsilon, precision and volume differ.
     external_wrench: 6-vector load to resist (condition 2), e.g. gravity_wrench(...).
+    load_gws: the GWS condition 2 is judged on: None (the same as ``gws``), "L1" (all fingers
+        together hold the load with one f_max) or "Linf" (each finger pushes with up to f_max:
+        "can these fingers hold this weight").
     Returns an object with ``force_closure, epsilon, precision, volume, rank, external_ok,
     external_margin, slipping, weakest_direction, normal_forces``.
     """
@@ -120,7 +137,7 @@ def grasp_quality(points, normals, *, mu, torque_scale, cone_edges=8, f_max=1.0,
         else:
             raise ValueError(f"forces: expected shape ({n},) or ({n}, 3), got {f.shape}")
     opts = _options(cone_edges=cone_edges, f_max=f_max, torque_scale=torque_scale,
-                    center=center, gws=gws, external_wrench=external_wrench)
+                    center=center, gws=gws, external_wrench=external_wrench, load_gws=load_gws)
     return _core.evaluate_contacts(c, opts)
 
 
@@ -142,13 +159,13 @@ class GraspBatch:
 
 def evaluate_grasps(points, normals, grasps, *, mu, torque_scale, cone_edges=8, f_max=1.0,
                     center=(0.0, 0.0, 0.0), gws="L1", external_wrench=None, threads=None,
-                    method="fast"):
+                    method="fast", load_gws=None):
     """Evaluate k grasps given as a (k, n) int array of indices into ``points``.
 
     Parallel across grasps (OpenMP, ``threads`` threads, default all); the results do not
     depend on the thread count. Returns arrays ``.force_closure`` (k,), ``.epsilon`` (k,),
     ``.precision`` (k,), ``.rank``, ``.external_ok``, ``.stage`` and the fast-path counters
-    ``.stats`` (a dict).
+    ``.stats`` (a dict). ``gws``, ``external_wrench`` and ``load_gws`` as in grasp_quality.
     """
     p = _points("points", points)
     nrm = _points("normals", normals, p.shape[0])
@@ -167,7 +184,7 @@ def evaluate_grasps(points, normals, grasps, *, mu, torque_scale, cone_edges=8, 
     if method not in ("fast", "full_hull"):
         raise ValueError(f"method: expected 'fast' or 'full_hull', got {method!r}")
     opts = _options(cone_edges=cone_edges, f_max=f_max, torque_scale=torque_scale,
-                    center=center, gws=gws, external_wrench=external_wrench)
+                    center=center, gws=gws, external_wrench=external_wrench, load_gws=load_gws)
     problem = _core.GraspProblem(p.T, nrm.T, mu, opts)
     out = _core.evaluate_grasps_arrays(problem, np.ascontiguousarray(g, dtype=np.int32),
                                        int(threads), method == "full_hull")

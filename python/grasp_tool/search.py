@@ -257,7 +257,7 @@ def _external(external_wrench, obj, center, rho, gravity):
 def optimize(obj, *, contacts=3, mu=0.5, grasp="power", strategy="default", seed=0, budget=None,
              threads=None, constraints=None, gws="L1", progress: Optional[Callable] = None,
              f_max=1.0, cone_edges=8, torque_scale=None, external_wrench=None,
-             gravity=(0.0, 0.0, -9.81), ggl_size=None, neighbors=12):
+             gravity=(0.0, 0.0, -9.81), ggl_size=None, neighbors=12, load_gws=None):
     """Search the optimal force-closure grasp of ``obj`` over its surface sample.
 
     Parameters
@@ -280,7 +280,9 @@ def optimize(obj, *, contacts=3, mu=0.5, grasp="power", strategy="default", seed
     threads: threads for the default strategy (None: all cores).
     constraints: None, a dict with keys ``max_aperture``, ``min_spacing``, ``exclude``, or a
         ``Constraints``.
-    gws: "L1" (default) or "Linf".
+    gws: "L1" (default: the sum of the normal forces is at most f_max) or "Linf" (each
+        contact's normal force is between 0 and f_max; the Minkowski sum over contacts of
+        conv({0} U cone edges)). Force closure is the same under both.
     progress: optional callback ``progress(done, total)`` called from the calling thread about
         every 50 ms and once at the end with ``done == total``; units are evaluations for the
         default strategy, generations for paper, milliseconds for a time budget alone. Return
@@ -289,6 +291,8 @@ def optimize(obj, *, contacts=3, mu=0.5, grasp="power", strategy="default", seed
     f_max, cone_edges, torque_scale: wrench-space options (torque_scale defaults to obj.radius).
     external_wrench: None, 6 numbers (a load on the object), or "gravity" (obj.mass under
         ``gravity`` m/s^2 at the centre of mass): grasps must also resist it (condition 2).
+    load_gws: the GWS condition 2 is judged on: None (the same as ``gws``), "L1" or "Linf"
+        (each finger can push with f_max: the physical "can these fingers hold this load").
     ggl_size: rows of the returned GGL (None: paper's population, default 64).
     neighbors: k of the sample's kNN graph used by the default strategy's local moves.
 
@@ -328,7 +332,7 @@ def optimize(obj, *, contacts=3, mu=0.5, grasp="power", strategy="default", seed
     if external_wrench is not None:
         w_ext = _external(external_wrench, obj, center, float(rho), gravity)
     options = _options(cone_edges=cone_edges, f_max=f_max, torque_scale=rho, center=center, gws=gws,
-                       external_wrench=w_ext)
+                       external_wrench=w_ext, load_gws=load_gws)
     gws_label = "L1" if options.gws == _core.GwsType.L1 else "Linf"
     strat = _core.SearchStrategy.Paper if strategy == "paper" else _core.SearchStrategy.Default
     pts_c, nrm_c = np.ascontiguousarray(points.T), np.ascontiguousarray(normals.T)

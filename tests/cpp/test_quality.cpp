@@ -14,6 +14,7 @@
 #include <cstring>
 #include <fstream>
 #include <new>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -491,28 +492,34 @@ TEST(FastPath, SameAnswersAsTheFullHullOnTheHammer) {
 
 TEST(FastPath, SameAnswersWithAnExternalWrenchAndLInfinity) {
   const Sample& s = hammer();
-  for (GwsType gws : {GwsType::L1, GwsType::LInfinity}) {
+  struct Case {
+    GwsType gws;
+    std::optional<GwsType> load;
+    const char* name;
+  };
+  for (const Case& c : {Case{GwsType::L1, {}, "L1"}, Case{GwsType::LInfinity, {}, "Linf"},
+                        Case{GwsType::L1, GwsType::LInfinity, "L1, load on Linf"},
+                        Case{GwsType::LInfinity, GwsType::L1, "Linf, load on L1"}}) {
     WrenchSpaceOptions o = options_for(s);
-    o.gws = gws;
-    o.cone_edges = gws == GwsType::L1 ? 8 : 4;
+    o.gws = c.gws;
+    o.load_gws = c.load;
+    const bool linf_hull = c.gws == GwsType::LInfinity || c.load == GwsType::LInfinity;
+    o.cone_edges = linf_hull ? 4 : 8;  // the full-hull reference has (m + 1)^n points
     o.has_external_wrench = true;
     o.external_wrench = gravity_wrench(0.002, Eigen::Vector3d(0, 0, -9.81), s.center, s.center, s.radius);
     const GraspProblem problem(s.points, s.normals, 0.5, o);
-    // L-infinity: every contact pushes with exactly f_max, so 3 random contacts are rarely
-    // force closure; 4 contacts with m = 4 give 256 Minkowski points.
-    const int n = gws == GwsType::L1 ? 3 : 4;
-    const GraspIndexMatrix g = random_grasps(gws == GwsType::L1 ? 400 : 150, n, problem.num_samples(), 77);
+    const GraspIndexMatrix g = random_grasps(linf_hull ? 300 : 400, 3, problem.num_samples(), 77);
     GraspWorkspace fast, full;
     int ext = 0, fc = 0;
     for (int r = 0; r < g.rows(); ++r) {
       const GraspQuality a = evaluate_grasp(problem, g.row(r).transpose(), fast, EvalMethod::Fast);
       const GraspQuality b = evaluate_grasp(problem, g.row(r).transpose(), full, EvalMethod::FullHull);
-      expect_same(a, b, "row " + std::to_string(r));
+      expect_same(a, b, std::string(c.name) + " row " + std::to_string(r));
       ext += a.external_ok;
       fc += a.force_closure;
     }
-    EXPECT_GT(ext, 0) << (gws == GwsType::L1 ? "L1" : "Linf");
-    EXPECT_GT(fc, 0) << (gws == GwsType::L1 ? "L1" : "Linf");
+    EXPECT_GT(ext, 0) << c.name;
+    EXPECT_GT(fc, 0) << c.name;
   }
 }
 
@@ -545,4 +552,85 @@ TEST(Workspace, NoAllocationAfterWarmUp) {
   for (int r = 2000; r < 4000; ++r) hulls += evaluate_grasp(problem, g.row(r).data(), 3, ws).stage == DecisionStage::FullHull;
   EXPECT_GT(hulls, 0);
   EXPECT_EQ(g_allocations.load() - before, 0) << "allocations in 2000 evaluations after warm-up";
+}
+
+// ---- L-infinity: the Minkowski sum of the contacts' conv({0} U {w_ij}) (issue 21) ----------
+
+TEST(LInfinity, PrecisionIsTheLargestNormOfTheSums) {
+  // Branch and bound against the plain maximum over all (m + 1)^n sums, with duplicated
+  // contacts and mu = 0 (every cone edge the same wrench) among them.
+  const Sample& s = hammer();
+  int checked = 0;
+  for (double mu : {0.0, 0.5, 1.2}) {
+    WrenchSpaceOptions o = options_for(s);
+    o.gws = GwsType::LInfinity;
+    o.cone_edges = 4;
+    const GraspProblem problem(s.points, s.normals, mu, o);
+    GraspWorkspace ws;
+    for (int n = 1; n <= 6; ++n) {
+      GraspIndexMatrix g = random_grasps(40, n, problem.num_samples(), 31 * n + 7);
+      for (int r = 0; r < g.rows(); r += 4)
+        if (n > 1) g(r, 1) = g(r, 0);
+      for (int r = 0; r < g.rows(); ++r) {
+        const GraspQuality q = evaluate_grasp(problem, g.row(r).data(), n, ws);
+        WrenchMatrix prim(6, n * 4), sums;
+        for (int i = 0; i < n; ++i)
+          prim.middleCols(4 * i, 4) = problem.sample_wrenches().middleCols(4 * g(r, i), 4);
+        minkowski_sum_wrenches(prim, n, sums);
+        const double expected = sums.colwise().norm().maxCoeff();
+        ASSERT_NEAR(q.precision, expected, 1e-12 * expected) << "mu " << mu << " n " << n << " row " << r;
+        ++checked;
+      }
+    }
+  }
+  EXPECT_EQ(checked, 3 * 6 * 40);
+}
+
+TEST(LInfinity, ForceClosureAsUnderL1AndEpsilonBetweenL1AndNTimesL1) {
+  const Sample& s = hammer();
+  int fc_total = 0, total = 0;
+  for (double mu : {0.0, 0.3, 0.8}) {
+    WrenchSpaceOptions o = options_for(s);
+    const GraspProblem l1(s.points, s.normals, mu, o);
+    o.gws = GwsType::LInfinity;
+    const GraspProblem linf(s.points, s.normals, mu, o);
+    for (int n = 3; n <= 6; ++n) {
+      const GraspIndexMatrix g = random_grasps(500, n, l1.num_samples(), 17 * n + 3);
+      const std::vector<GraspQuality> a = evaluate_grasps(l1, g, 2);
+      const std::vector<GraspQuality> b = evaluate_grasps(linf, g, 2);
+      for (int r = 0; r < g.rows(); ++r) {
+        const GraspQuality& x = a[static_cast<std::size_t>(r)];
+        const GraspQuality& y = b[static_cast<std::size_t>(r)];
+        ASSERT_EQ(x.force_closure, y.force_closure) << "mu " << mu << " n " << n << " row " << r;
+        ASSERT_EQ(x.rank, y.rank);
+        if (!x.force_closure) continue;
+        ASSERT_LE(x.epsilon, y.epsilon + 1e-12 * y.precision) << "mu " << mu << " n " << n << " row " << r;
+        ASSERT_LE(y.epsilon, n * x.epsilon + 1e-12 * y.precision) << "mu " << mu << " n " << n << " row " << r;
+        ASSERT_LE(x.precision, y.precision);
+        ASSERT_LE(y.precision, n * x.precision);
+        ++fc_total;
+      }
+      total += static_cast<int>(g.rows());
+    }
+  }
+  EXPECT_GT(fc_total, total / 20);
+}
+
+TEST(LInfinity, NoAllocationAfterWarmUp) {
+  const Sample& s = hammer();
+  WrenchSpaceOptions o = options_for(s);
+  o.gws = GwsType::LInfinity;
+  o.has_external_wrench = true;
+  o.external_wrench = gravity_wrench(0.01, Eigen::Vector3d(0, 0, -9.81), s.center, s.center, s.radius);
+  const GraspProblem problem(s.points, s.normals, 0.5, o);
+  const GraspIndexMatrix g = random_grasps(1500, 4, problem.num_samples(), 12);
+  GraspWorkspace ws;
+  // Warm-up on the same grasps: the buffers (the rare full-hull fallback's too) then have the
+  // size of the largest, so any allocation is one made per evaluation.
+  for (int r = 0; r < 1500; ++r) evaluate_grasp(problem, g.row(r).data(), 4, ws);
+  const std::int64_t before = g_allocations.load();
+  int fc = 0;
+  for (int r = 0; r < 1500; ++r) fc += evaluate_grasp(problem, g.row(r).data(), 4, ws).force_closure;
+  EXPECT_GT(fc, 0);
+  EXPECT_EQ(g_allocations.load() - before, 0) << "allocations in 1500 evaluations after warm-up";
 }

@@ -77,15 +77,24 @@ TEST(PrimitiveWrenches, MatchTheFormula) {
   EXPECT_THROW(primitive_wrenches(p, n, mu, F, 5, 0.0, c, w), std::invalid_argument);
 }
 
-TEST(MinkowskiSum, IndexingContactZeroFastest) {
-  WrenchMatrix prim(6, 6);  // n = 2 contacts, m = 3 edges
+TEST(MinkowskiSum, EachContactAddsNothingOrOneEdgeContactZeroFastest) {
+  WrenchMatrix prim(6, 6);  // n = 2 contacts, m = 3 edges: (m + 1)^n = 16 sums
   prim.setRandom();
   WrenchMatrix sum;
   minkowski_sum_wrenches(prim, 2, sum);
-  ASSERT_EQ(sum.cols(), 9);
-  for (int j0 = 0; j0 < 3; ++j0)
-    for (int j1 = 0; j1 < 3; ++j1)
-      EXPECT_TRUE(sum.col(j0 + 3 * j1).isApprox(prim.col(j0) + prim.col(3 + j1)));
+  ASSERT_EQ(sum.cols(), 16);
+  // k = 0: the contact adds nothing (its zero force); k = j + 1: its edge wrench j.
+  auto part = [&](int contact, int k) -> Wrench {
+    return k == 0 ? Wrench::Zero() : Wrench(prim.col(3 * contact + k - 1));
+  };
+  for (int k0 = 0; k0 < 4; ++k0)
+    for (int k1 = 0; k1 < 4; ++k1)
+      EXPECT_TRUE((sum.col(k0 + 4 * k1) - part(0, k0) - part(1, k1)).isZero(1e-15))
+          << k0 << " " << k1;
+  EXPECT_TRUE(sum.col(0).isZero(0.0));  // the origin is a point of the L-infinity set
+  WrenchMatrix big(6, 8 * 7);  // (8 + 1)^7 > 2^20
+  big.setOnes();
+  EXPECT_THROW(minkowski_sum_wrenches(big, 7, sum), std::invalid_argument);
 }
 
 TEST(GraspProblem, PrecomputesSampleWrenchesAndChecksArguments) {

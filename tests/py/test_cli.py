@@ -255,7 +255,7 @@ def test_optimize_gws_and_min_spacing_reach_the_search(tmp_path):
     from grasp_tool import results as R
 
     R.validate(doc)
-    assert doc["parameters"]["gws"] == "Linf"
+    assert doc["parameters"]["gws"] == "Linf" and doc["parameters"]["gws_definition"] == 2
     assert doc["parameters"]["constraints"] == {"max_aperture": None, "min_spacing": 0.02}
     obj = grasp_tool.load_object("screwdriver", samples=200, seed=3)
     res = grasp_tool.optimize(obj, contacts=3, mu=0.5, grasp="power", seed=3, gws="Linf",
@@ -528,6 +528,26 @@ def test_evaluate_external_load_and_gws(tmp_path):
     qi = grasp_tool.grasp_quality(points, normals, mu=0.4, torque_scale=rho, center=com, gws="Linf")
     assert linf["gws"] == "Linf" and linf["measures"]["epsilon"] == float(qi.epsilon)
     assert linf["measures"]["epsilon"] != plain["measures"]["epsilon"]
+    assert linf["gws_definition"] == 2
+    # --load-gws Linf judges the load on the L-infinity set (each finger up to f_max): a load
+    # 1.5 eps_L1 along the L1 grasp's weakest direction is beyond L1 but held under Linf.
+    q1 = grasp_tool.grasp_quality(points, normals, mu=0.4, torque_scale=rho, center=com)
+    w = -1.5 * q1.epsilon * np.asarray(q1.weakest_direction)
+    assert 1.5 * q1.epsilon < qi.epsilon
+    load = ",".join(repr(float(x)) for x in np.concatenate([w[:3], w[3:] * rho]))
+    on_l1 = invoke([*base, "--load", load])
+    assert on_l1.exit_code == 3 and json.loads(on_l1.stdout)["measures"]["external_ok"] is False
+    on_linf = invoke([*base, "--load", load, "--load-gws", "Linf"])
+    assert on_linf.exit_code == 0, on_linf.output
+    doc = json.loads(on_linf.stdout)
+    qm = grasp_tool.grasp_quality(points, normals, mu=0.4, torque_scale=rho, center=com,
+                                  external_wrench=w, load_gws="Linf")
+    assert doc["measures"]["external_ok"] is True and doc["external_load"]["gws"] == "Linf"
+    assert doc["measures"]["external_margin"] == float(qm.external_margin)
+    assert doc["measures"]["epsilon"] == plain["measures"]["epsilon"]  # still the L1 epsilon
+    # --load-gws without a load: a usage error.
+    bad = invoke([*base, "--load-gws", "Linf"])
+    assert bad.exit_code == 2 and "--load-gws" in one_line_error(bad.stderr)
 
 
 @needs_quality

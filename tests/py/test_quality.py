@@ -41,8 +41,9 @@ def ref_primitive_wrenches(points, normals, mu, m, rho, center, force=1.0):
 def ref_gws_points(prim, n, m, gws):
     if gws == "L1":
         return prim
-    # L-infinity: all sums sum_i w_{i, j_i}
-    per = prim.reshape(n, m, 6)
+    # L-infinity (Ferrari-Canny; GraspIt!'s LInfGWS): every sum in which each contact adds
+    # nothing (its zero force) or one of its edge wrenches, (m + 1)^n points.
+    per = np.concatenate([np.zeros((n, 1, 6)), prim.reshape(n, m, 6)], axis=1)
     pts = per[0]
     for i in range(1, n):
         pts = (pts[:, None, :] + per[i][None, :, :]).reshape(-1, 6)
@@ -79,7 +80,7 @@ def sample(request):
 
 
 # (n contacts, mu, gws, cone edges, grasps): >= 1000 grasps per mesh across the grid. The
-# L-infinity sets have m^n points, so they use fewer edges to keep qhull's time modest.
+# L-infinity sets have (m + 1)^n points, so they use fewer edges to keep qhull's time modest.
 GRID = [(3, mu, "L1", 8, 240) for mu in (0.3, 0.5)] + \
        [(4, mu, "L1", 8, 120) for mu in (0.3, 0.5)] + \
        [(5, mu, "L1", 8, 80) for mu in (0.3, 0.5)] + \

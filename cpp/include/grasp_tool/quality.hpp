@@ -12,12 +12,20 @@
 ///   GraspQuality q = evaluate_grasp(problem, indices, ws);       // allocates nothing after warm-up
 /// @endcode
 ///
-/// Definitions (tol = relative_tolerance * max_ij |w_ij|):
-/// - force_closure (condition 1): rank 6 and every facet of W has `b > tol`.
-/// - external_ok (condition 2): every facet has `b - a.(-w_ext) > tol`.
+/// Definitions (tol = relative_tolerance * the scale of the last item):
+/// - force_closure (condition 1): rank 6 and every facet of W has `b > tol`. Under
+///   L-infinity it is decided on the L1 set (tol relative to the L1 scale): the origin is
+///   interior to either set iff the primitive wrenches positively span R^6, so the two GWS
+///   types agree on it exactly.
+/// - external_ok (condition 2): every facet of the load's GWS (WrenchSpaceOptions::load_gws,
+///   default the GWS) has `b - a.(-w_ext) > tol`.
 /// - epsilon = min_k b_k when force closure, else 0 (no origin-centred ball fits in W).
 /// - precision = max over the points of W of |w| (equals the maximum over hull vertices);
-///   reported for every grasp, it is meaningful only for force-closure grasps.
+///   reported for every grasp, it is meaningful only for force-closure grasps. Under
+///   L-infinity it is computed exactly by branch and bound over the contacts (the maximum
+///   is at a sum of one point, 0 or an edge wrench, per contact), without the (m + 1)^n sums.
+/// - the tolerance scale is the largest primitive wrench norm for condition 1, and the
+///   precision of the load's GWS for condition 2.
 
 #include "grasp_tool/hull.hpp"
 #include "grasp_tool/wrench_space.hpp"
@@ -58,7 +66,7 @@ struct GraspQuality {
   int rank = 0;                ///< rank of the wrench set, 0..6
   int num_facets = 0;          ///< facets of the hull, 0 when no hull was built
   DecisionStage stage = DecisionStage::FullHull;
-  /// Unit outward normal a of the facet giving epsilon: the wrench direction the grasp
+  /// Unit outward normal a of the facet (of the GWS type's set) giving epsilon: the wrench direction the grasp
   /// resists least. Zero when not force closure.
   Wrench weakest_direction = Wrench::Zero();
 };
@@ -101,7 +109,8 @@ class GraspWorkspace {
 
   /// Counters of the evaluations made with this workspace.
   FastPathStats stats;
-  /// The wrench point set of the last evaluation (6 x N; L1: n m columns, L-inf: m^n).
+  /// The primitive wrenches of the last evaluation (6 x n m, column i*m + j), the L1 point
+  /// set; the L-infinity set is their Minkowski sum (minkowski_sum_wrenches()).
   const WrenchMatrix& wrenches() const;
   /// The hull of the last evaluation that built one (the fast path often builds none).
   const HullResult& hull() const;

@@ -13,11 +13,17 @@
 /// - Cone edge j of contact i (j = 0..m-1, theta_j = 2 pi j / m):
 ///   `f_ij = F_i (n_i + mu (cos theta_j t1 + sin theta_j t2))`.
 /// - Primitive wrench: `w_ij = [ f_ij ; (p_i - c) x f_ij / rho ]`, stored as column `i*m + j`.
-/// - GWS L1 (default): `conv{w_ij}`; L-infinity: `conv{ sum_i w_{i,j_i} }` over all m^n
-///   choices (column index = sum_i j_i m^i, i.e. contact 0 varies fastest).
+/// - GWS L1 (default): `conv{w_ij}` (the sum of the normal forces is at most f_max).
+/// - GWS L-infinity (Ferrari and Canny; GraspIt!'s LInfGWS): each contact's normal force is
+///   between 0 and f_max on its own, so W = the Minkowski sum over contacts of
+///   `conv({0} U {w_i1..w_im})`, the hull of the (m + 1)^n sums in which each contact adds
+///   nothing or one of its edge wrenches. Its support function is
+///   `h(u) = sum_i max(0, max_j u . w_ij)`. W_L1 is inside W_Linf, which is inside n W_L1
+///   (when the origin is in W_L1), and force closure is the same for both.
 
 #include <Eigen/Core>
 
+#include <optional>
 #include <vector>
 
 namespace grasp_tool {
@@ -30,7 +36,8 @@ using Wrench = Eigen::Matrix<double, 6, 1>;
 /// Which grasp wrench space.
 enum class GwsType {
   L1,         ///< convex hull of the union of primitive wrenches (the paper's, default)
-  LInfinity,  ///< Minkowski sum of the per-contact hulls (m^n points)
+  /// Minkowski sum over contacts of conv({0} U {w_i1..w_im}) ((m + 1)^n points; see above)
+  LInfinity,
 };
 
 /// Parameters shared by every evaluation of a problem or of explicit contacts.
@@ -51,6 +58,11 @@ struct WrenchSpaceOptions {
   /// object, [N; N m / rho], e.g. gravity_wrench()): `-external_wrench` strictly inside W.
   bool has_external_wrench = false;
   Wrench external_wrench = Wrench::Zero();
+  /// The GWS condition 2 is judged on; empty: `gws`. L1 bounds the sum of the normal forces
+  /// by f_max (all fingers together hold the load with one f_max); L-infinity bounds each
+  /// contact's normal force by f_max (every finger can push with f_max), the physical
+  /// answer to "can these fingers hold this weight".
+  std::optional<GwsType> load_gws;
   /// Tolerance of the force-closure tests, relative to the wrench scale
   /// (the largest primitive wrench norm): a facet counts only when `b > tol * scale`.
   double relative_tolerance = 1e-9;
@@ -90,10 +102,13 @@ void primitive_wrenches(const Eigen::Ref<const Eigen::Matrix3Xd>& positions,
                         const Eigen::Ref<const Eigen::VectorXd>& normal_forces, int cone_edges,
                         double torque_scale, const Eigen::Vector3d& center, WrenchMatrix& out);
 
-/// L-infinity GWS point set: all sums `sum_i w_{i,j_i}`.
+/// L-infinity GWS point set: all sums `sum_i s_i` with s_i = 0 or one of w_i0..w_i(m-1).
+/// Only the full-hull path needs them (the fast path uses the support function).
 /// @param primitive  6 x (n m) primitive wrenches (column i*m + j).
-/// @param n          number of contacts (n >= 1, m^n <= 2^20).
-/// @param out        6 x m^n output (column sum_i j_i m^i).
+/// @param n          number of contacts (n >= 1, (m + 1)^n <= 2^20).
+/// @param out        6 x (m + 1)^n output: column sum_i k_i (m + 1)^i (contact 0 varies
+///                   fastest), where k_i = 0 means contact i adds nothing and k_i = j + 1
+///                   that it adds w_ij; column 0 is the origin.
 void minkowski_sum_wrenches(const Eigen::Ref<const WrenchMatrix>& primitive, int n,
                             WrenchMatrix& out);
 
