@@ -24,7 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "bench"))
 from bench_doc import write_block  # noqa: E402
 BEGIN, END = "<!-- bench_linf:begin -->", "<!-- bench_linf:end -->"
-COUNTS = {3: 3000, 4: 1000, 5: 400}
+COUNTS = {3: 2000, 4: 600, 5: 200}
 
 CHILD = r"""
 import json, sys, time
