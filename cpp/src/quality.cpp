@@ -48,7 +48,8 @@ FastPathStats& FastPathStats::operator+=(const FastPathStats& o) {
 
 struct GraspWorkspace::Impl {
   WrenchMatrix primitive;  // 6 x (n m): the primitive wrenches of the grasp
-  WrenchMatrix sums;       // 6 x (m+1)^n: the L-infinity point set (full-hull path only)
+  WrenchMatrix sums;       // the L-infinity point set, pruned to hull vertices (full-hull path only)
+  WrenchMatrix sums_next;  // the next contact's sums while pruning
   Eigen::Matrix3Xd positions;  // 3 x n contact positions (for the contact-pair certificate)
   const WrenchMatrix* points = &primitive;  // the GWS point set of the last evaluation
   HullWorkspace hull_ws;
@@ -366,6 +367,38 @@ bool fast_power(const WrenchMatrix& prim, int n, int m, bool linf, double scale1
   return true;
 }
 
+/// Points whose hull is the L-infinity set conv(sum_i ({0} U {w_ij})), into w.sums: the sums
+/// are formed contact by contact and, once a partial sum is full-dimensional, cut back to its
+/// hull vertices, since conv(A + B) = conv(vert A + vert B). The same hull as all (m + 1)^n
+/// sums (531441 points for 6 contacts and 8 edges, a hull that does not finish), from a few
+/// thousand points. Uses w.hull_ws and w.hull.
+void linf_points(const WrenchMatrix& prim, int n, int m, GraspWorkspace::Impl& w) {
+  constexpr Eigen::Index kPruneAbove = 512;  // smaller sets go to the next contact as they are
+  WrenchMatrix& cur = w.sums;
+  WrenchMatrix& next = w.sums_next;
+  cur.resize(6, 1);
+  cur.col(0).setZero();
+  HullOptions ho;
+  ho.compute_neighbors = false;
+  ho.compute_volume = false;
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Index k = cur.cols();
+    next.resize(6, k * (m + 1));
+    next.leftCols(k) = cur;  // contact i adds nothing
+    for (int j = 0; j < m; ++j)
+      next.middleCols((j + 1) * k, k) = cur.colwise() + prim.col(i * m + j);
+    if (i + 1 < n && next.cols() > kPruneAbove) {
+      convex_hull(next, ho, w.hull_ws, w.hull);
+      if (w.hull.rank == 6) {  // a flat set has no vertex list: keep it whole
+        cur.resize(6, static_cast<Eigen::Index>(w.hull.vertices.size()));
+        for (std::size_t v = 0; v < w.hull.vertices.size(); ++v) cur.col(v) = next.col(w.hull.vertices[v]);
+        continue;
+      }
+    }
+    cur.swap(next);
+  }
+}
+
 /// Evaluates the grasp whose primitive wrenches (6 x n m) are in w.primitive.
 GraspQuality evaluate_primitive(const WrenchSpaceOptions& o, int n, GraspWorkspace::Impl& w,
                                 FastPathStats& stats, EvalMethod method) {
@@ -488,7 +521,7 @@ GraspQuality evaluate_primitive(const WrenchSpaceOptions& o, int n, GraspWorkspa
     }
   }
   if (need_eps || need_ext || (linf && o.compute_volume)) {
-    minkowski_sum_wrenches(prim, n, w.sums);
+    linf_points(prim, n, m, w);
     ho.compute_volume = o.compute_volume && linf;
     convex_hull(w.sums, ho, w.hull_ws, w.hull);
     const HullFigures hi = hull_figures(w.hull, q.rank, load_linf ? &o.external_wrench : nullptr);
