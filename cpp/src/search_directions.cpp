@@ -22,7 +22,12 @@ void sample_support(const Shared& sh, const Wrench& u, Eigen::RowVectorXd& buf, 
   const WrenchMatrix& W = sh.problem->grasp_problem().sample_wrenches();
   buf.noalias() = u.transpose() * W;
   const Eigen::Map<const Eigen::MatrixXd> M(buf.data(), sh.m, sh.K);
-  Eigen::Map<Eigen::RowVectorXd>(out, sh.K) = M.colwise().maxCoeff();
+  // Under L-infinity a contact's set is conv({0} U {w_kj}): its support is clamped at 0, and
+  // the sum over the contacts is the support of the Minkowski sum (issue 21).
+  if (sh.linf)
+    Eigen::Map<Eigen::RowVectorXd>(out, sh.K) = M.colwise().maxCoeff().cwiseMax(0.0);
+  else
+    Eigen::Map<Eigen::RowVectorXd>(out, sh.K) = M.colwise().maxCoeff();
 }
 
 void fill_base_support(Shared& sh) {

@@ -21,6 +21,9 @@ EXIT_INTERRUPTED = 130  # 128 + SIGINT, what shells report for Ctrl-C
 PREFIX = "grasp-tool: error:"
 UNITS = ("mm", "cm", "m", "in")
 GRASPS = ("power", "precision")
+# Version of the GWS definitions written into the outputs: 2 since the L-infinity set includes
+# each contact's zero force (issue 21; results of --gws Linf written before are wrong).
+GWS_DEFINITION = 2
 
 
 class InputError(Exception):
@@ -408,6 +411,9 @@ def _search_options(f):
                      help="Largest normal force per finger, in newtons: one value, or one per grasp type "
                           "(power=10,precision=2). Default: 1."),
         _load_options,
+        click.option("--load-gws", type=click.Choice(["L1", "Linf"]), default=None,
+                     help="GWS the load (--load/--mass) is judged on (default: --gws). L1: all fingers "
+                          "together push with one f_max; Linf: each finger up to f_max."),
         click.option("--gws", type=click.Choice(["L1", "Linf"]), default="L1", show_default=True,
                      help="Grasp wrench space: L1 (sum of contact forces bounded) or Linf (each bounded)."),
         click.option("--visuals/--no-visuals", default=True, show_default=True,
@@ -437,8 +443,8 @@ def _search_options(f):
               help="Replace the files an earlier run of this tool wrote in the output folder.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar or log lines on stderr.")
 def optimize(mesh, object_name, samples, scale, units, contacts, mu, grasp, strategy, seed, budget,
-             threads, max_aperture, min_spacing, f_max, load, mass, gws, out, visuals, regions, certify,
-             certify_seconds, fmt, force, quiet):
+             threads, max_aperture, min_spacing, f_max, load, mass, load_gws, gws, out, visuals, regions,
+             certify, certify_seconds, fmt, force, quiet):
     """Search the optimal force-closure grasp of an object, per grasp type and friction."""
     from . import cli_checks as checks
     from . import results as R
@@ -486,7 +492,7 @@ def optimize(mesh, object_name, samples, scale, units, contacts, mu, grasp, stra
                 log(f"searching the {g} grasp, mu {_mu_label(m, labels)}")
                 res = _search(obj, log, contacts=contacts, mu=m, grasp=g, strategy=strategy, seed=seed,
                               budget=budget, threads=threads, constraints=constraints or None, gws=gws,
-                              f_max=f_max[g], external_wrench=external,
+                              f_max=f_max[g], external_wrench=external, load_gws=load_gws,
                               **({"certify": True, "certify_seconds": certify_seconds} if certify else {}))
                 entry = R.result_entry(obj, res, g, m, rho)
                 entry["f_max"] = f_max[g]
@@ -508,8 +514,8 @@ def optimize(mesh, object_name, samples, scale, units, contacts, mu, grasp, stra
         single = len(set(f_max[g] for g in grasps)) == 1 and len(set(f_max.values())) == 1
         parameters = {
             "contacts": contacts, "mu": list(mu), "grasp": grasps, "strategy": strategy, "seed": seed,
-            "budget": budget, "threads": threads, "gws": gws, "samples": samples,
-            "cone_edges": DEFAULT_CONE_EDGES,
+            "budget": budget, "threads": threads, "gws": gws, "gws_definition": GWS_DEFINITION,
+            "samples": samples, "cone_edges": DEFAULT_CONE_EDGES,
             "f_max": f_max[grasps[0]] if single else dict(f_max),
             "torque_scale": rho,
             "constraints": {"max_aperture": max_aperture, "min_spacing": min_spacing},
@@ -517,7 +523,7 @@ def optimize(mesh, object_name, samples, scale, units, contacts, mu, grasp, stra
             **({"certify": True, "certify_seconds": certify_seconds} if certify else {}),
             "external_load": None if external is None else {
                 "force": R.vector(external[:3]), "torque": R.vector(external[3:] * rho),
-                "mass": mass, "load": None if load is None else R.vector(load)},
+                "mass": mass, "load": None if load is None else R.vector(load), "gws": load_gws or gws},
         }
         files = {"result": "result.json", "report": None, "viewer": None}
         doc = R.document(object_=obj_entry, parameters=parameters, results=entries, files=files,
@@ -667,10 +673,14 @@ def _table(doc: dict, out_dir: Path, labels: dict) -> str:
               help="Evaluate even when the grasp file records another mesh (sha256) or scale.")
 @click.option("--surface-tolerance", type=click.FloatRange(min=0.0), default=0.003, show_default=True,
               help="Largest distance of a contact from the mesh surface, in metres.")
+@click.option("--load-gws", type=click.Choice(["L1", "Linf"]), default=None,
+              help="GWS condition 2 is judged on (default: --gws). L1: all fingers together "
+                   "push with one f_max; Linf: each finger up to f_max (can these fingers hold "
+                   "this load).")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the surface sample.")
 @_format_option
 def evaluate(mesh, object_name, samples, scale, units, grasp_file, mu, grasp, target, cone_edges, gws,
-             load, mass, f_max, allow_mesh_mismatch, surface_tolerance, seed, fmt):
+             load, mass, f_max, allow_mesh_mismatch, surface_tolerance, load_gws, seed, fmt):
     """Score a given grasp (contacts, optional measured forces) with every measure."""
     import numpy as np
 
@@ -680,6 +690,9 @@ def evaluate(mesh, object_name, samples, scale, units, grasp_file, mu, grasp, ta
     from .objects import surface_distance, surface_normals
     from .quality import DEFAULT_F_MAX, load_wrench
 
+    if load_gws is not None and load is None and mass is None:
+        raise click.UsageError("--load-gws: expected --load or --mass with it (it chooses the "
+                               "GWS of condition 2), got neither")
     try:
         spec = read_grasps(grasp_file, grasp=grasp, mu=mu)[0]
     except ValueError as exc:  # GraspFileError: the message names the file
@@ -701,7 +714,8 @@ def evaluate(mesh, object_name, samples, scale, units, grasp_file, mu, grasp, ta
     center, rho = np.asarray(obj.center_of_mass, float), float(obj.radius)
     # The load in the library's convention [f; tau / rho].
     external = _library(load_wrench, load=load, mass=mass, torque_scale=rho, center=center)
-    options = dict(mu=mu, cone_edges=cone_edges, forces=spec.forces, torque_scale=rho, center=center, gws=gws)
+    options = dict(mu=mu, cone_edges=cone_edges, forces=spec.forces, torque_scale=rho, center=center, gws=gws,
+                   load_gws=load_gws)
     q = _library(grasp_quality, points, normals, f_max=f_max, external_wrench=external, volume=True,
                  **options)
     fc = bool(q.force_closure)
@@ -719,10 +733,11 @@ def evaluate(mesh, object_name, samples, scale, units, grasp_file, mu, grasp, ta
     }
     doc = {
         "object": obj_entry, "grasp_file": str(grasp_file), "grasp": grasp, "mu": float(mu),
-        "cone_edges": cone_edges, "gws": gws, "torque_scale": rho, "f_max": f_max,
-        "mesh_mismatch": mismatch,
+        "cone_edges": cone_edges, "gws": gws, "gws_definition": GWS_DEFINITION, "torque_scale": rho,
+        "f_max": f_max, "mesh_mismatch": mismatch,
         "external_load": None if external is None else {
-            "force": R.vector(external[:3]), "torque": R.vector(external[3:] * rho)},
+            "force": R.vector(external[:3]), "torque": R.vector(external[3:] * rho),
+            "gws": load_gws or gws},
         "contacts": R.contacts(points, normals, spec.forces),
         "normals_from_mesh": spec.normals is None,
         "measures": measures, "jacobian": R.jacobian(points, center, rho),
