@@ -11,8 +11,11 @@
 //   a.s <= b + tol: that plane supports conv(P), so eps(P) <= a.s <= b + tol, and
 //                   eps(P) >= eps(Q) = b: epsilon = b (to tol), weakest direction a;
 //   otherwise:      add s (remove the facets that see s, cone the horizon to s) and repeat.
-// Each point of P is added at most once. Numerical trouble (a singular facet, an
-// inconsistent horizon) returns false and the caller builds the full hull instead.
+// Each point of P is added at most once. A new facet's plane comes from the pencil of planes
+// through the ridge it inherits (its two old facets' planes, O(6)); the facet that ends the
+// search has its plane solved again from its vertices. Numerical trouble (a singular facet,
+// an inconsistent horizon, a start that does not enclose the origin) returns false and the
+// caller builds the full hull instead.
 #include <Eigen/Core>
 #include <Eigen/LU>
 
@@ -39,34 +42,118 @@ class ExpandingPolytope {
   /// @param scale    max |p| over P (tolerances are relative to it).
   template <class Support>
   bool run(const Eigen::Matrix<double, 6, 7>& simplex, Support& support, double scale, Result& out) {
+    reset();
+    for (int k = 0; k < 7; ++k) vertices_.push_back(simplex.col(k));
+    simplex_facets();
+    for (Facet& f : facets_)
+      if (!plane(f)) return false;
+    return start(support, scale, out);
+  }
+
+  /// Same from a 5-simplex `base` (6 x 6) with the origin in its relative interior and two
+  /// points of P strictly on either side of its hyperplane (what the min-norm-point test
+  /// leaves when the origin lies on a face of its last simplex): the simplex base + apex_plus
+  /// has the origin on its base facet; adding apex_minus makes it interior.
+  template <class Support>
+  bool run(const Eigen::Matrix<double, 6, 6>& base, const Vec6& apex_plus, const Vec6& apex_minus,
+           Support& support, double scale, Result& out) {
+    reset();
+    for (int k = 0; k < 6; ++k) vertices_.push_back(base.col(k));
+    vertices_.push_back(apex_plus);
+    simplex_facets();
+    for (int k = 0; k < 6; ++k)
+      if (!plane(facets_[static_cast<std::size_t>(k)])) return false;
+    // Facet 6 (the base) passes through the origin: no plane u.x = 1, but it sees apex_minus.
+    facets_[6].u.setZero();
+    facets_[6].a.setZero();
+    facets_[6].b = 0.0;
+    if (!add_point(6, apex_minus, 1e-13 * scale, true)) return false;
+    return start(support, scale, out);
+  }
+
+ private:
+  struct Facet {
+    int v[6];
+    int nb[6];
+    Vec6 u;  // the plane u.x = 1 (a = u / |u|, b = 1 / |u|)
+    Vec6 a;
+    double b = 0.0;
+    int visit = 0;
+    bool alive = true;
+    bool exact = true;  // u solved from the 6 vertices (not updated from the neighbours)
+  };
+  struct HeapOrder {
+    bool operator()(const std::pair<double, int>& x, const std::pair<double, int>& y) const {
+      return x.first > y.first || (x.first == y.first && x.second > y.second);  // min-heap
+    }
+  };
+
+  void reset() {
+    if (facets_.capacity() == 0) {  // typical sizes up front, so warm-up sees them all
+      facets_.reserve(4096);
+      vertices_.reserve(256);
+      heap_.reserve(4096);
+      visible_.reserve(1024);
+      horizon_.reserve(1024);
+      table_.resize(4096);
+    }
     facets_.clear();
     vertices_.clear();
     heap_.clear();
-    const double stop_tol = 1e-12 * scale;     // support gap that ends the search
-    const double visible_tol = 1e-13 * scale;  // a point this close to a plane does not see it
-    for (int k = 0; k < 7; ++k) vertices_.push_back(simplex.col(k));
-    // The 7 facets of the simplex: facet k omits vertex k; across the ridge that also omits
-    // vertex j lies facet j.
+    stamp_ = 0;
+  }
+
+  /// The 7 facets of the simplex of vertices 0..6: facet k omits vertex k; across the
+  /// ridge that also omits vertex j lies facet j.
+  void simplex_facets() {
     for (int k = 0; k < 7; ++k) {
       Facet f;
       int slot = 0;
       for (int j = 0; j < 7; ++j)
         if (j != k) {
           f.v[slot] = j;
-          f.nb[slot] = j;  // the ridge opposite vertex j (slot) is shared with facet j
+          f.nb[slot] = j;
           ++slot;
         }
-      if (!plane(f)) return false;
       facets_.push_back(f);
-      push_heap(k);
     }
-    out.facets_created = 7;
-    int stamp = 0;
+  }
+
+  /// Checks that the starting polytope has the origin inside (every vertex off a facet lies
+  /// strictly on the origin's side, u.x < 1), then expands it.
+  template <class Support>
+  bool start(Support& support, double scale, Result& out) {
+    for (std::size_t fi = 0; fi < facets_.size(); ++fi) {
+      const Facet& f = facets_[fi];
+      if (!f.alive) continue;
+      for (std::size_t k = 0; k < vertices_.size(); ++k)
+        if (std::find(f.v, f.v + 6, static_cast<int>(k)) == f.v + 6 && !(f.u.dot(vertices_[k]) < 1.0))
+          return false;
+      push_heap(static_cast<int>(fi));
+    }
+    return expand(support, scale, out);
+  }
+
+  template <class Support>
+  bool expand(Support& support, double scale, Result& out) {
+    const double stop_tol = 1e-12 * scale;     // support gap that ends the search
+    const double visible_tol = 1e-13 * scale;  // a point this close to a plane does not see it
+    out.facets_created = static_cast<int>(facets_.size());
     while (!heap_.empty()) {
       std::pop_heap(heap_.begin(), heap_.end(), HeapOrder{});
       const int fi = heap_.back().second;
       heap_.pop_back();
       if (!facets_[static_cast<std::size_t>(fi)].alive) continue;
+      if (!facets_[static_cast<std::size_t>(fi)].exact) {
+        // Planes of new facets come from their neighbours' (cheap, see pencil()); the facet
+        // that decides gets its plane solved from its vertices, and goes back if that moved
+        // it behind another.
+        if (!plane(facets_[static_cast<std::size_t>(fi)])) return false;
+        if (!heap_.empty() && facets_[static_cast<std::size_t>(fi)].b > heap_.front().first) {
+          push_heap(fi);
+          continue;
+        }
+      }
       const Facet& f = facets_[static_cast<std::size_t>(fi)];
       Vec6 s;
       const double h = support(f.a, s);
@@ -76,103 +163,133 @@ class ExpandingPolytope {
         out.vertices = static_cast<int>(vertices_.size());
         return true;
       }
-      if (vertices_.size() >= 65535) return false;
-      const int vid = static_cast<int>(vertices_.size());
-      vertices_.push_back(s);
-      // Facets that see s: connected, found from fi through neighbours.
-      ++stamp;
-      visible_.clear();
-      horizon_.clear();
-      visible_.push_back(fi);
-      facets_[static_cast<std::size_t>(fi)].visit = stamp;
-      for (std::size_t q = 0; q < visible_.size(); ++q) {
-        const Facet& g = facets_[static_cast<std::size_t>(visible_[q])];
-        for (int k = 0; k < 6; ++k) {
-          const int ni = g.nb[k];
-          Facet& nbf = facets_[static_cast<std::size_t>(ni)];
-          if (nbf.visit == stamp) continue;
-          if (nbf.a.dot(s) > nbf.b + visible_tol) {
-            nbf.visit = stamp;
-            visible_.push_back(ni);
-          } else {
-            horizon_.push_back({visible_[q], k});
-          }
-        }
-      }
-      // Cone the horizon to s: the new facet keeps the ridge and puts s in the slot of the
-      // vertex it replaces, so its neighbour there is the hidden facet across the ridge.
       const std::size_t first_new = facets_.size();
-      for (const auto& hr : horizon_) {
-        const Facet& g = facets_[static_cast<std::size_t>(hr.first)];
-        Facet nf;
-        for (int k = 0; k < 6; ++k) {
-          nf.v[k] = g.v[k];
-          nf.nb[k] = -1;
-        }
-        nf.v[hr.second] = vid;
-        nf.nb[hr.second] = g.nb[hr.second];
-        if (!plane(nf)) return false;
-        const int hidden = g.nb[hr.second];
-        const int gi = hr.first;
-        facets_.push_back(nf);
-        const int ni = static_cast<int>(facets_.size()) - 1;
-        Facet& hf = facets_[static_cast<std::size_t>(hidden)];
-        bool linked = false;
-        for (int k = 0; k < 6; ++k)
-          if (hf.nb[k] == gi) {
-            hf.nb[k] = ni;
-            linked = true;
-            break;
-          }
-        if (!linked) return false;
-      }
-      for (int vi : visible_) facets_[static_cast<std::size_t>(vi)].alive = false;
-      // Link the new facets to each other: two of them share a ridge made of s and 4 other
-      // vertices; match those 4-vertex keys by sorting.
-      keys_.clear();
-      for (std::size_t ni = first_new; ni < facets_.size(); ++ni) {
-        const Facet& g = facets_[ni];
-        for (int j = 0; j < 6; ++j) {
-          if (g.v[j] == vid) continue;
-          int ids[4], c = 0;
-          for (int k = 0; k < 6; ++k)
-            if (k != j && g.v[k] != vid) ids[c++] = g.v[k];
-          std::sort(ids, ids + 4);
-          const std::uint64_t key = (std::uint64_t(ids[0]) << 48) | (std::uint64_t(ids[1]) << 32) |
-                                    (std::uint64_t(ids[2]) << 16) | std::uint64_t(ids[3]);
-          keys_.push_back({key, static_cast<int>(ni) * 8 + j});
-        }
-      }
-      std::sort(keys_.begin(), keys_.end());
-      if (keys_.size() % 2) return false;
-      for (std::size_t q = 0; q < keys_.size(); q += 2) {
-        if (keys_[q].first != keys_[q + 1].first ||
-            (q + 2 < keys_.size() && keys_[q + 2].first == keys_[q].first))
-          return false;  // a ridge not shared by exactly two new facets
-        const int a = keys_[q].second, b = keys_[q + 1].second;
-        facets_[static_cast<std::size_t>(a / 8)].nb[a % 8] = b / 8;
-        facets_[static_cast<std::size_t>(b / 8)].nb[b % 8] = a / 8;
-      }
+      if (!add_point(fi, s, visible_tol, false)) return false;
       for (std::size_t ni = first_new; ni < facets_.size(); ++ni) push_heap(static_cast<int>(ni));
       out.facets_created += static_cast<int>(facets_.size() - first_new);
     }
     return false;
   }
 
- private:
-  struct Facet {
-    int v[6];
-    int nb[6];
-    Vec6 a;
-    double b = 0.0;
-    int visit = 0;
-    bool alive = true;
-  };
-  struct HeapOrder {
-    bool operator()(const std::pair<double, int>& x, const std::pair<double, int>& y) const {
-      return x.first > y.first || (x.first == y.first && x.second > y.second);  // min-heap
+  /// Adds s (a new vertex) to the polytope: removes the facets that see it, starting from
+  /// the visible facet fi, and cones the horizon to s (new facets' planes by pencil() unless
+  /// `exact`). False on an inconsistent horizon or a singular facet.
+  bool add_point(int fi, const Vec6& s, double visible_tol, bool exact) {
+    if (vertices_.size() >= 65535) return false;
+    const int vid = static_cast<int>(vertices_.size());
+    vertices_.push_back(s);
+    // Facets that see s: connected, found from fi through neighbours.
+    ++stamp_;
+    visible_.clear();
+    horizon_.clear();
+    visible_.push_back(fi);
+    facets_[static_cast<std::size_t>(fi)].visit = stamp_;
+    for (std::size_t q = 0; q < visible_.size(); ++q) {
+      const Facet& g = facets_[static_cast<std::size_t>(visible_[q])];
+      for (int k = 0; k < 6; ++k) {
+        const int ni = g.nb[k];
+        Facet& nbf = facets_[static_cast<std::size_t>(ni)];
+        if (nbf.visit == stamp_) continue;
+        if (nbf.a.dot(s) > nbf.b + visible_tol) {
+          nbf.visit = stamp_;
+          visible_.push_back(ni);
+        } else {
+          horizon_.push_back({visible_[q], k});
+        }
+      }
     }
-  };
+    // Cone the horizon to s: the new facet keeps the ridge and puts s in the slot of the
+    // vertex it replaces, so its neighbour there is the hidden facet across the ridge.
+    const std::size_t first_new = facets_.size();
+    for (const auto& hr : horizon_) {
+      const Facet& g = facets_[static_cast<std::size_t>(hr.first)];
+      const int hidden = g.nb[hr.second];
+      Facet nf;
+      for (int k = 0; k < 6; ++k) {
+        nf.v[k] = g.v[k];
+        nf.nb[k] = -1;
+      }
+      nf.v[hr.second] = vid;
+      nf.nb[hr.second] = hidden;
+      if (!((!exact && pencil(g, facets_[static_cast<std::size_t>(hidden)], s, nf)) || plane(nf))) return false;
+      const int gi = hr.first;
+      facets_.push_back(nf);
+      const int ni = static_cast<int>(facets_.size()) - 1;
+      Facet& hf = facets_[static_cast<std::size_t>(hidden)];
+      bool linked = false;
+      for (int k = 0; k < 6; ++k)
+        if (hf.nb[k] == gi) {
+          hf.nb[k] = ni;
+          linked = true;
+          break;
+        }
+      if (!linked) return false;
+    }
+    for (int vi : visible_) facets_[static_cast<std::size_t>(vi)].alive = false;
+    if (!link_new_facets(first_new, vid)) return false;
+    return true;
+  }
+
+  /// Links the new facets to each other: two of them share a ridge made of s (vertex vid)
+  /// and 4 other vertices; those 4-vertex keys are matched in an open-addressing table.
+  bool link_new_facets(std::size_t first_new, int vid) {
+    const std::size_t keys = 5 * (facets_.size() - first_new);
+    std::size_t size = 16;
+    while (size < 2 * keys) size *= 2;
+    if (table_.size() < size) table_.resize(size);
+    std::fill_n(table_.begin(), size, Slot{});
+    std::size_t matched = 0;
+    for (std::size_t ni = first_new; ni < facets_.size(); ++ni) {
+      const Facet& g = facets_[ni];
+      for (int j = 0; j < 6; ++j) {
+        if (g.v[j] == vid) continue;
+        int ids[4], c = 0;
+        for (int k = 0; k < 6; ++k)
+          if (k != j && g.v[k] != vid) ids[c++] = g.v[k];
+        std::sort(ids, ids + 4);
+        const std::uint64_t key = (std::uint64_t(ids[0]) << 48) | (std::uint64_t(ids[1]) << 32) |
+                                  (std::uint64_t(ids[2]) << 16) | std::uint64_t(ids[3]);
+        const int here = static_cast<int>(ni) * 8 + j;
+        std::size_t h = static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> 32) & (size - 1);
+        while (table_[h].ref != -1 && table_[h].key != key) h = (h + 1) & (size - 1);
+        Slot& slot = table_[h];
+        if (slot.ref == -1) {
+          slot.key = key;
+          slot.ref = here;
+        } else if (slot.ref == -2) {
+          return false;  // a ridge shared by more than two new facets
+        } else {
+          const int other = slot.ref;
+          facets_[static_cast<std::size_t>(other / 8)].nb[other % 8] = static_cast<int>(ni);
+          facets_[ni].nb[j] = other / 8;
+          slot.ref = -2;
+          ++matched;
+        }
+      }
+    }
+    return 2 * matched == keys;  // every ridge shared by exactly two new facets
+  }
+
+  /// The plane of the new facet nf (visible facet g with one vertex replaced by s) from the
+  /// pencil of hyperplanes through the ridge g shares with the hidden facet h:
+  /// u = u_g + t (u_h - u_g) with u.s = 1 (6 multiplications instead of a 6 x 6 solve).
+  /// False when that is ill-conditioned or its residual on the 6 vertices is not small.
+  bool pencil(const Facet& g, const Facet& h, const Vec6& s, Facet& nf) const {
+    const double gs = g.u.dot(s), hs = h.u.dot(s);
+    const double den = gs - hs;  // > 0: g sees s, h does not
+    if (!(den > 1e-6 * std::abs(gs))) return false;
+    const Vec6 u = g.u + ((gs - 1.0) / den) * (h.u - g.u);
+    double residual = 0.0;
+    for (int k = 0; k < 6; ++k)
+      residual = std::max(residual, std::abs(vertices_[static_cast<std::size_t>(nf.v[k])].dot(u) - 1.0));
+    const double len = u.norm();
+    if (!(residual <= 1e-10) || !std::isfinite(len) || !(len > 0)) return false;
+    nf.u = u;
+    nf.a = u / len;
+    nf.b = 1.0 / len;
+    nf.exact = false;
+    return true;
+  }
 
   bool plane(Facet& f) const {
     Eigen::Matrix<double, 6, 6> M;
@@ -183,8 +300,10 @@ class ExpandingPolytope {
     if (!std::isfinite(len) || !(len > 0)) return false;
     // Residual check: a near-singular M (a flat facet) gives an unreliable plane.
     if ((M * u - Vec6::Ones()).cwiseAbs().maxCoeff() > 1e-9) return false;
+    f.u = u;
     f.a = u / len;
     f.b = 1.0 / len;
+    f.exact = true;
     return true;
   }
 
@@ -193,12 +312,18 @@ class ExpandingPolytope {
     std::push_heap(heap_.begin(), heap_.end(), HeapOrder{});
   }
 
+  struct Slot {
+    std::uint64_t key = 0;
+    int ref = -1;  // -1 empty, -2 matched, else facet * 8 + slot
+  };
+
   std::vector<Facet> facets_;
   std::vector<Vec6, Eigen::aligned_allocator<Vec6>> vertices_;
   std::vector<std::pair<double, int>> heap_;
   std::vector<int> visible_;
   std::vector<std::pair<int, int>> horizon_;
-  std::vector<std::pair<std::uint64_t, int>> keys_;
+  std::vector<Slot> table_;
+  int stamp_ = 0;
 };
 
 }  // namespace grasp_tool::detail

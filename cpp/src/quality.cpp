@@ -3,7 +3,9 @@
 //   conv(torque parts)?  ->  outside conv(W) in 6-D?  (Wolfe min-norm-point certificates)
 //   ->  for the survivors, epsilon by a polytope expanded only towards its nearest facet
 //   (expanding_polytope.hpp), started from the simplex around the origin that the 6-D test
-//   ends with; the full hull only when that fails numerically or the volume is asked for.
+//   ends with (or from 6 of its points and the two support points on either side of their
+//   hyperplane when the origin lies on a face of that simplex); the full hull only when
+//   that fails numerically or the volume is asked for.
 // The tests only ever *reject* with a separating-hyperplane certificate, and a grasp whose
 // origin is outside conv(W) has a facet with b <= 0 < tol, so the full hull would reject it
 // too; the expanding polytope returns the hull's minimum facet offset to 1e-12 * scale: both
@@ -164,6 +166,12 @@ struct Certificate {
   DecisionStage stage = DecisionStage::FullHull;  // FullHull: not certified outside
   bool has_simplex = false;  // the 6-D test ended on 7 points around the origin
   Eigen::Matrix<double, 6, 7> simplex;
+  // Or on 6 points with the origin on their 5-simplex (near the force-closure boundary,
+  // e.g. near-antipodal grasps), and points of the GWS strictly on both sides of its
+  // hyperplane: the expanding polytope starts from their hull.
+  bool has_bipyramid = false;
+  Eigen::Matrix<double, 6, 6> base;
+  Wrench apex_plus, apex_minus;
 };
 
 /// Which cheap test certifies that the (shifted) origin is not strictly inside the GWS (so
@@ -173,7 +181,7 @@ void certify_outside(const WrenchMatrix& prim, int n, int m, bool minkowski, con
                      const WrenchSpaceOptions& o, Certificate& c) {
   const double margin = kSeparationMargin * scale;
   const double scale2 = scale * scale;
-  c.has_simplex = false;
+  c.has_simplex = c.has_bipyramid = false;
   {
     Oracle<3> force{prim.data(), n, m, 0, minkowski, shift.head<3>()};
     detail::MinNormPoint<3> mnp;
@@ -206,10 +214,10 @@ void certify_outside(const WrenchMatrix& prim, int n, int m, bool minkowski, con
   // Otherwise the origin is (numerically) in the affine hull of at most 6 corral points,
   // usually on the boundary of W. Any unit u bounds eps <= h(u) = max_p u.p, so
   // h(u) <= tol / 2 certifies "not force closure" (the full hull finds min b <= h(u) < tol).
-  Wrench p;
+  Wrench p_plus, p_minus;
   auto certified_by = [&](const Wrench& u) {
-    const double h_plus = -full(-u, p);  // max_p u.p
-    const double h_minus = -full(u, p);  // max_p (-u).p
+    const double h_plus = -full(-u, p_plus);    // max_p u.p
+    const double h_minus = -full(u, p_minus);  // max_p (-u).p
     return h_plus <= 0.5 * boundary_tol || h_minus <= 0.5 * boundary_tol;
   };
   // Two contacts whose connecting line lies in both friction cones put all their wrenches in
@@ -235,21 +243,35 @@ void certify_outside(const WrenchMatrix& prim, int n, int m, bool minkowski, con
     if (mnp.lambda[k] > 1e-12) C.col(cols++) = mnp.corral.col(k);
   Eigen::JacobiSVD<Eigen::Matrix<double, 6, 6>> svd(C, Eigen::ComputeFullU);
   const auto& sv = svd.singularValues();
+  int null_directions = 0;
   for (int k = 0; k < 6; ++k)
-    if (!(sv[k] > 1e-9 * sv[0]) && certified_by(svd.matrixU().col(k))) {
-      c.stage = DecisionStage::ExactTest;
-      return;
+    if (!(sv[k] > 1e-9 * sv[0])) {
+      ++null_directions;
+      if (certified_by(svd.matrixU().col(k))) {
+        c.stage = DecisionStage::ExactTest;
+        return;
+      }
     }
+  // Six affinely independent corral points span a hyperplane through the origin (its normal
+  // the one null direction, the last tried, so p_plus and p_minus are its support points),
+  // and the GWS has points beyond it on both sides: together they enclose the origin.
+  if (cols == 6 && null_directions == 1) {
+    c.has_bipyramid = true;
+    c.base = C;
+    c.apex_plus = p_plus;
+    c.apex_minus = p_minus;
+  }
 }
 
 /// Distance from the (shifted) origin to the boundary of the GWS by the expanding polytope.
 bool nearest_facet(const WrenchMatrix& prim, int n, int m, bool minkowski, const Wrench& shift,
                    double scale, const Certificate& c, detail::ExpandingPolytope& epa,
                    detail::ExpandingPolytope::Result& r) {
-  if (!c.has_simplex) return false;
+  if (!c.has_simplex && !c.has_bipyramid) return false;
   Oracle<6> oracle{prim.data(), n, m, 0, minkowski, shift};
   auto support = [&oracle](const Wrench& a, Wrench& s) { return -oracle(-a, s); };
-  return epa.run(c.simplex, support, scale, r);
+  if (c.has_simplex) return epa.run(c.simplex, support, scale, r);
+  return epa.run(c.base, c.apex_plus, c.apex_minus, support, scale, r);
 }
 
 /// Fills the hull-derived fields of q (condition 1 and 2, epsilon, weakest direction).

@@ -22,6 +22,7 @@ target_link_libraries(test_hull_cgal PRIVATE CGAL::CGAL)
 # Grasp analysis (issue 3)
 grasp_tool_add_test(test_wrench_space test_wrench_space.cpp)
 grasp_tool_add_test(test_quality test_quality.cpp)
+grasp_tool_add_test(test_expanding_polytope test_expanding_polytope.cpp)
 grasp_tool_add_test(test_jacobians test_jacobians.cpp)
 
 # Objects (issue 4)

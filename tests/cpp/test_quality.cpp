@@ -539,7 +539,12 @@ TEST(Workspace, NoAllocationAfterWarmUp) {
   const GraspProblem problem(s.points, s.normals, 0.5, options_for(s));
   const GraspIndexMatrix g = random_grasps(4000, 3, problem.num_samples(), 8);
   GraspWorkspace ws;
-  for (int r = 0; r < 2000; ++r) evaluate_grasp(problem, g.row(r).data(), 3, ws);  // warm-up
+  // Warm-up; the fast path now rarely builds a hull, so the hull's buffers are sized by
+  // full-hull evaluations of the same grasps too.
+  for (int r = 0; r < 2000; ++r) {
+    evaluate_grasp(problem, g.row(r).data(), 3, ws);
+    evaluate_grasp(problem, g.row(r).data(), 3, ws, EvalMethod::FullHull);
+  }
   const std::int64_t before = g_allocations.load();
   int hulls = 0;
   for (int r = 2000; r < 4000; ++r) hulls += evaluate_grasp(problem, g.row(r).data(), 3, ws).stage == DecisionStage::FullHull;
