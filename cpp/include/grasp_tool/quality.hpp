@@ -154,7 +154,8 @@ struct ContactQuality {
   Eigen::VectorXd normal_forces;
 };
 
-/// Evaluates explicit contacts (always builds the hull when the fast tests do not reject).
+/// Evaluates explicit contacts by the same method as evaluate_grasp() (Fast: the full hull only
+/// as a numerical fallback).
 /// @throws std::invalid_argument for wrong shapes, non-unit normals, mu < 0, negative
 ///         normal forces, NaN, or both normal_forces and force_vectors given.
 ContactQuality evaluate_contacts(const Contacts& contacts, const WrenchSpaceOptions& options,
