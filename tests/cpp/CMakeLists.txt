@@ -25,6 +25,7 @@ endif()
 # Grasp analysis (issue 3)
 grasp_tool_add_test(test_wrench_space test_wrench_space.cpp)
 grasp_tool_add_test(test_quality test_quality.cpp)
+grasp_tool_add_test(test_expanding_polytope test_expanding_polytope.cpp)
 grasp_tool_add_test(test_jacobians test_jacobians.cpp)
 
 # Objects (issue 4)

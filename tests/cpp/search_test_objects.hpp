@@ -2,6 +2,7 @@
 // Small grasp problems of the built-in objects and a YCB scan for the search tests: K area
 // samples (seed 0), L1 or L-infinity GWS, torque scale the object's radius.
 #include "grasp_tool/builtin_objects.hpp"
+#include "grasp_tool/mesh_io.hpp"
 #include "grasp_tool/mesh.hpp"
 #include "grasp_tool/wrench_space.hpp"
 

@@ -7,6 +7,7 @@
 #include "grasp_tool/assignment.hpp"
 #include "grasp_tool/assist.hpp"
 #include "grasp_tool/builtin_objects.hpp"
+#include "grasp_tool/mesh_io.hpp"
 #include "grasp_tool/search.hpp"
 #include "grasp_tool/surface_index.hpp"
 

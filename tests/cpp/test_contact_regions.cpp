@@ -4,6 +4,7 @@
 #include "grasp_tool/contact_regions.hpp"
 
 #include "grasp_tool/builtin_objects.hpp"
+#include "grasp_tool/mesh_io.hpp"
 
 #include <gtest/gtest.h>
 
