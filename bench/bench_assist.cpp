@@ -11,6 +11,7 @@
 
 #include <grasp_tool/assist.hpp>
 #include <grasp_tool/builtin_objects.hpp>
+#include <grasp_tool/mesh_io.hpp>
 #include <grasp_tool/search.hpp>
 
 #include <chrono>
