@@ -496,7 +496,13 @@ GraspQuality evaluate_primitive(const WrenchSpaceOptions& o, int n, GraspWorkspa
   // L-infinity figures come from the expanding polytope when the fast path falls back here,
   // and from the hull of the (m + 1)^n sums only when that fails, when the volume is asked
   // for, or with EvalMethod::FullHull (the reference).
-  const bool fast_linf = method == EvalMethod::Fast && !o.compute_volume;
+  constexpr double kLinfHullPoints = 6561;  // 9^4: 4 contacts x 8 edges (see below)
+  double linf_points_total = 1;
+  for (int i = 0; i < n; ++i) linf_points_total *= m + 1;
+  // With the volume asked for, the hull is built anyway, unless it is too large: then the
+  // expanding polytope still gives epsilon.
+  const bool fast_linf = method == EvalMethod::Fast &&
+                         (!o.compute_volume || (linf && linf_points_total > kLinfHullPoints));
   HullOptions ho;
   ho.compute_neighbors = linf && fast_linf;  // the expanding polytope starts from this hull
   ho.compute_volume = o.compute_volume && !linf;
@@ -541,6 +547,27 @@ GraspQuality evaluate_primitive(const WrenchSpaceOptions& o, int n, GraspWorkspa
         need_ext = false;
       }
     }
+  }
+  // The hull of the L-infinity set grows fast with the contacts (5 contacts x 8 edges:
+  // ~470k facets, minutes; 6 contacts do not finish), so outside EvalMethod::FullHull it is
+  // built only up to (m + 1)^n <= kLinfHullPoints. Beyond, what the expanding polytope could
+  // not give is reported as not computed: epsilon, the load margin and the volume NaN (force
+  // closure itself is exact: decided on the L1 set). Rare: the expanding polytope failed.
+  if ((need_eps || need_ext || (linf && o.compute_volume)) && method != EvalMethod::FullHull &&
+      linf_points_total > kLinfHullPoints) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    if (need_eps) {
+      q.epsilon = nan;
+      q.weakest_direction.setZero();
+    }
+    if (need_ext) {
+      q.external_ok = false;
+      q.external_margin = nan;
+    }
+    if (linf && o.compute_volume) q.volume = nan;
+    need_eps = need_ext = false;
+    if (q.force_closure) ++stats.force_closure;
+    return q;
   }
   if (need_eps || need_ext || (linf && o.compute_volume)) {
     linf_points(prim, n, m, w);

@@ -121,6 +121,14 @@ def test_epsilon_and_precision_between_l1_and_n_times_l1(obj):
             grasps = grasp_sets(len(points), n, 240, rng)
             l1, linf = both(points, normals, grasps, center, rho, mu)
             fc = l1.force_closure
+            # A rare degenerate grasp of 5-6 contacts whose expanding polytope fails has its
+            # L-infinity epsilon reported as not computed (NaN: its hull is too large to build,
+            # docs/grasp_analysis.md); every other one meets the bounds.
+            unknown = np.isnan(linf.epsilon) & fc
+            assert unknown.sum() <= max(1, 0.01 * fc.sum()), f"{name} n={n} mu={mu}: {unknown.sum()} NaN"
+            if n < 5:
+                assert not unknown.any()
+            fc = fc & ~unknown
             e1, ei = l1.epsilon[fc], linf.epsilon[fc]
             slack = 1e-12 * linf.precision[fc]
             assert np.all(e1 <= ei + slack), f"{name} n={n} mu={mu}: eps_Linf < eps_L1"
