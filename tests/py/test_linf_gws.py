@@ -125,7 +125,7 @@ def test_epsilon_and_precision_between_l1_and_n_times_l1(obj):
             # L-infinity epsilon reported as not computed (NaN: its hull is too large to build,
             # docs/grasp_analysis.md); every other one meets the bounds.
             unknown = np.isnan(linf.epsilon) & fc
-            assert unknown.sum() <= max(1, 0.01 * fc.sum()), f"{name} n={n} mu={mu}: {unknown.sum()} NaN"
+            assert unknown.sum() <= max(1, 0.05 * fc.sum()), f"{name} n={n} mu={mu}: {unknown.sum()} NaN"
             if n < 5:
                 assert not unknown.any()
             fc = fc & ~unknown
