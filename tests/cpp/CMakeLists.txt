@@ -44,8 +44,12 @@ grasp_tool_add_test(test_search test_search.cpp)
 grasp_tool_add_test(test_assist test_assist.cpp)
 # Contact regions (issue 20)
 grasp_tool_add_test(test_contact_regions test_contact_regions.cpp)
-# Search internals (issue 17): the private headers of cpp/src, one test per file.
-foreach(t test_search_directions test_search_pairs test_search_local test_search_certificate test_knn_grid)
-  grasp_tool_add_test(${t} ${t}.cpp)
-  target_include_directories(${t} PRIVATE ${PROJECT_SOURCE_DIR}/cpp/src)
-endforeach()
+# Search internals (issue 17): the private headers of cpp/src, one test per file. They call
+# private functions, which a shared library does not export (hidden visibility): the static
+# build runs them.
+if(NOT BUILD_SHARED_LIBS)
+  foreach(t test_search_directions test_search_pairs test_search_local test_search_certificate test_knn_grid)
+    grasp_tool_add_test(${t} ${t}.cpp)
+    target_include_directories(${t} PRIVATE ${PROJECT_SOURCE_DIR}/cpp/src)
+  endforeach()
+endif()
