@@ -65,9 +65,9 @@ def feed(session, seconds, hz=1000.0):
     while time.monotonic() - start < seconds:
         session.update(p, [1.0, 1.0, 1.0], t=n)
         n += 1
-        due = start + n / hz
-        if due > time.monotonic():
-            time.sleep(due - time.monotonic())
+        wait = start + n / hz - time.monotonic()  # read the clock once: it moves between reads
+        if wait > 0:
+            time.sleep(wait)
     return n / (time.monotonic() - start)
 
 
@@ -91,9 +91,14 @@ def test_pages_get_display_rate_updates_of_fast_frames(setup):
         # The page is another process (as a browser is): its reading does not share our GIL.
         reader = subprocess.Popen([sys.executable, "-c", READER, view.url, "2.5"],
                                   stdout=subprocess.PIPE, text=True)
-        assert live_view.wait_for_clients(view)
-        fps = feed(session, 3.0)
-        count, span = reader.communicate(timeout=30)[0].split()
+        try:
+            assert live_view.wait_for_clients(view)
+            fps = feed(session, 3.0)
+            count, span = reader.communicate(timeout=30)[0].split()
+        finally:  # never leave the reader running into later tests, whatever failed
+            if reader.poll() is None:
+                reader.kill()
+            reader.communicate()
     assert fps > 100  # the loop itself was fast
     rate = (int(count) - 1) / float(span)
     assert 30 <= rate <= 61, (rate, count)  # decimated to <= 60/s, and at least 30/s
@@ -259,7 +264,9 @@ def test_assist_command_serves_the_view(setup, tmp_path):
         assert len(scene["target"]["points"]) == 3
         frame = {"points": np.asarray(setup[2].target_points).tolist(), "forces": [1, 1, 1]}
         out, err = proc.communicate(json.dumps(frame) + "\n", timeout=60)
-    finally:
-        proc.kill()
+    finally:  # never leave the command running into later tests, whatever failed
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
     assert proc.returncode == 0, err
     assert json.loads(out.splitlines()[0])["force_closure"] is True
