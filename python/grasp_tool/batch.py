@@ -257,7 +257,7 @@ def _run_dask(jobs: list, scheduler: str, workers: int, done) -> None:
         if scheduler == "local":
             cluster = stack.enter_context(distributed.LocalCluster(
                 n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                dashboard_address=None, silence_logs=logging.ERROR))
+                dashboard_address=":0", silence_logs=logging.ERROR))  # any free port: 8787 may be taken
             client = stack.enter_context(distributed.Client(cluster))
         else:
             client = stack.enter_context(distributed.Client(scheduler, timeout="20s"))

@@ -134,7 +134,7 @@ def test_dask_local_cluster_gives_the_pool_results(meshes, pool_run, tmp_path):
 def test_dask_scheduler_address_on_loopback(meshes, reference, tmp_path):
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp", host="127.0.0.1",
-                                  dashboard_address=None) as cluster:
+                                  dashboard_address=":0") as cluster:
         doc = grasp_tool.batch(meshes[3:], tmp_path, scheduler=cluster.scheduler_address, **OPTIONS)
     assert doc["counts"]["done"] == len(meshes) - 3 and doc["scheduler"].startswith("tcp://127.0.0.1:")
     for row in doc["objects"]:
