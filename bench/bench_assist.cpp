@@ -7,6 +7,9 @@
 // 2 + fingers such evaluations, see docs/assist.md).
 //
 //   build/cpp/bench/bench_assist [--frames N] [--write docs/benchmarks.md]
+//   build/cpp/bench/bench_assist --sequence [--targets FILE]   (one pass over each row's 200
+//     frames, a line per frame; bench/assist_instructions.py runs it under callgrind for the
+//     instructions per frame; FILE caches the searched targets between runs)
 #include "bench_common.hpp"
 
 #include <grasp_tool/assist.hpp>
@@ -14,9 +17,17 @@
 #include <grasp_tool/mesh_io.hpp>
 #include <grasp_tool/search.hpp>
 
+#if __has_include(<valgrind/callgrind.h>)
+#include <valgrind/callgrind.h>
+#else
+#define CALLGRIND_ZERO_STATS
+#define CALLGRIND_DUMP_STATS
+#endif
+
 #include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <iomanip>
 #include <iostream>
 
 using namespace grasp_tool;
@@ -83,8 +94,58 @@ struct Row {
   double wall_med = 0, wall_p99 = 0, wall_max = 0, cpu_med = 0, cpu_p99 = 0, eval_med = 0, eval_p99 = 0;
 };
 
-Row measure(const std::string& name, const GraspObject& obj, int n, int frames) {
-  const Eigen::Matrix3Xd target = optimal(obj, n);
+/// One frame alone: under callgrind its costs are zeroed before and dumped after (one dump
+/// per frame; no-ops outside valgrind, and without valgrind's header).
+const AssistFrame& sequence_update(AssistSession& s, const Eigen::Matrix3Xd& p, const Eigen::MatrixXd& F) {
+  CALLGRIND_ZERO_STATS;
+  const AssistFrame& f = s.update(p, F);
+  CALLGRIND_DUMP_STATS;
+  return f;
+}
+
+/// --sequence: after the warm-up pass, one pass over the distinct frames through
+/// sequence_update(), a line per frame (row, frame, contacts, force closure measured and
+/// placement, checked directions, CPU us) on stdout.
+void sequence(const std::string& name, AssistSession& s, const std::vector<Eigen::Matrix3Xd>& pts,
+              const std::vector<Eigen::MatrixXd>& frc, int n) {
+  for (std::size_t k = 0; k < pts.size(); ++k) {
+    const double c0 = cpu_now();
+    const AssistFrame& f = sequence_update(s, pts[k], frc[k]);
+    const double c1 = cpu_now();
+    int directions = 0;
+    for (const FingerSuggestion& sg : f.suggestions) directions += !sg.direction.isZero();
+    std::printf("%s\t%d\t%zu\t%d\t%d\t%d\t%d\t%.1f\n", name.c_str(), n, k, f.contacts, int(f.force_closure),
+                int(f.placement_force_closure), directions, 1e6 * (c1 - c0));
+  }
+}
+
+/// The optimal grasp of `obj` with n contacts; with `cache` (--targets FILE) read from that
+/// file when it holds one for (name, n), else searched and appended (so a run under valgrind
+/// need not repeat the searches).
+Eigen::Matrix3Xd target_for(const std::string& name, const GraspObject& obj, int n, const std::string& cache) {
+  if (!cache.empty()) {
+    std::ifstream in(cache);
+    std::string key;
+    int count = 0;
+    while (in >> std::quoted(key) >> count) {
+      Eigen::Matrix3Xd p(3, count);
+      for (int i = 0; i < 3 * count; ++i) in >> p.data()[i];
+      if (key == name && count == n) return p;
+    }
+  }
+  const Eigen::Matrix3Xd p = optimal(obj, n);
+  if (!cache.empty()) {
+    std::ofstream out(cache, std::ios::app);
+    out << std::quoted(name) << ' ' << n << std::setprecision(17);
+    for (int i = 0; i < 3 * n; ++i) out << ' ' << p.data()[i];
+    out << '\n';
+  }
+  return p;
+}
+
+Row measure(const std::string& name, const GraspObject& obj, int n, int frames, bool trace = false,
+            const std::string& cache = "") {
+  const Eigen::Matrix3Xd target = target_for(name, obj, n, cache);
   AssistSession s(obj.mesh, target);
   std::mt19937_64 rng(42 + n);
   std::uniform_real_distribution<double> len(0.0, 0.03), force(0.3, 1.5);
@@ -102,6 +163,10 @@ Row measure(const std::string& name, const GraspObject& obj, int n, int frames) 
     frc.push_back(F);
   }
   for (int k = 0; k < distinct; ++k) s.update(pts[static_cast<std::size_t>(k)], frc[static_cast<std::size_t>(k)]);  // warm-up
+  if (trace) {
+    sequence(name, s, pts, frc, n);
+    return Row{};
+  }
   std::vector<double> wall, cpu, eval;
   wall.reserve(static_cast<std::size_t>(frames));
   cpu.reserve(static_cast<std::size_t>(frames));
@@ -147,13 +212,17 @@ Row measure(const std::string& name, const GraspObject& obj, int n, int frames) 
 int main(int argc, char** argv) {
   int frames = 20000;
   std::string write;
+  bool trace = false;
+  std::string cache;
   for (int a = 1; a < argc; ++a) {
     const std::string arg = argv[a];
     if (arg == "--frames" && a + 1 < argc) frames = std::max(100, std::atoi(argv[++a]));
     else if (arg == "--write" && a + 1 < argc) write = argv[++a];
     else if (arg == "--quick") frames = 1000;
+    else if (arg == "--sequence") trace = true;
+    else if (arg == "--targets" && a + 1 < argc) cache = argv[++a];
     else {
-      std::cerr << "usage: bench_assist [--frames N] [--quick] [--write docs/benchmarks.md]\n";
+      std::cerr << "usage: bench_assist [--frames N] [--quick] [--write docs/benchmarks.md] [--sequence [--targets FILE]]\n";
       return 2;
     }
   }
@@ -165,6 +234,14 @@ int main(int argc, char** argv) {
   LoadedMesh lm = load_mesh(std::string(GRASP_TOOL_TEST_DATA_DIR) + "/ycb/043_phillips_screwdriver.stl");
   const GraspObject ycb = make_object(std::move(lm.mesh), std::move(lm.report), "043_phillips_screwdriver", oo);
   std::vector<Row> rows;
+  if (trace) {
+    std::printf("object\tfingers\tframe\tcontacts\tforce_closure\tplacement_force_closure\tdirections\tcpu_us\n");
+    for (int n = 3; n <= 5; ++n) {
+      measure("builtin", builtin, n, 0, true, cache);
+      measure("ycb", ycb, n, 0, true, cache);
+    }
+    return 0;
+  }
   for (int n = 3; n <= 5; ++n) {
     rows.push_back(measure("screwdriver (built-in)", builtin, n, frames));
     rows.push_back(measure("043_phillips_screwdriver.stl", ycb, n, frames));
