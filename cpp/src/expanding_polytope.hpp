@@ -264,36 +264,54 @@ class ExpandingPolytope {
 
   /// Links the new facets to each other: two of them share a ridge made of s (vertex vid)
   /// and 4 other vertices; those 4-vertex keys are matched in an open-addressing table.
+  /// A facet's 5 other vertices are sorted once, so each of its 5 keys (one vertex left
+  /// out) comes sorted; table slots of earlier calls count as empty by their generation
+  /// (no clearing per call). This is the expanding polytope's hottest loop.
   bool link_new_facets(std::size_t first_new, int vid) {
     const std::size_t keys = 5 * (facets_.size() - first_new);
     std::size_t size = 16;
     while (size < 2 * keys) size *= 2;
     if (table_.size() < size) table_.resize(size);
-    std::fill_n(table_.begin(), size, Slot{});
+    if (++generation_ == 0) {  // wrapped: every slot empty again
+      std::fill(table_.begin(), table_.end(), Slot{});
+      generation_ = 1;
+    }
     std::size_t matched = 0;
     for (std::size_t ni = first_new; ni < facets_.size(); ++ni) {
       const Facet& g = facets_[ni];
-      for (int j = 0; j < 6; ++j) {
-        if (g.v[j] == vid) continue;
-        int ids[4], c = 0;
-        for (int k = 0; k < 6; ++k)
-          if (k != j && g.v[k] != vid) ids[c++] = g.v[k];
-        std::sort(ids, ids + 4);
-        const std::uint64_t key = (std::uint64_t(ids[0]) << 48) | (std::uint64_t(ids[1]) << 32) |
-                                  (std::uint64_t(ids[2]) << 16) | std::uint64_t(ids[3]);
-        const int here = static_cast<int>(ni) * 8 + j;
+      int ids[5], slots[5], c = 0;
+      for (int k = 0; k < 6; ++k)
+        if (g.v[k] != vid) {
+          if (c == 5) return false;  // s is not a vertex of this facet
+          int j = c++;
+          while (j > 0 && ids[j - 1] > g.v[k]) {
+            ids[j] = ids[j - 1];
+            slots[j] = slots[j - 1];
+            --j;
+          }
+          ids[j] = g.v[k];
+          slots[j] = k;
+        }
+      if (c != 5) return false;
+      for (int d = 0; d < 5; ++d) {
+        // The ridge opposite slot slots[d]: s and the 4 vertices other than ids[d], sorted.
+        std::uint64_t key = 0;
+        for (int e = 0; e < 5; ++e)
+          if (e != d) key = (key << 16) | std::uint64_t(ids[e]);
+        const int here = static_cast<int>(ni) * 8 + slots[d];
         std::size_t h = static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> 32) & (size - 1);
-        while (table_[h].ref != -1 && table_[h].key != key) h = (h + 1) & (size - 1);
+        while (table_[h].generation == generation_ && table_[h].key != key) h = (h + 1) & (size - 1);
         Slot& slot = table_[h];
-        if (slot.ref == -1) {
+        if (slot.generation != generation_) {
           slot.key = key;
           slot.ref = here;
+          slot.generation = generation_;
         } else if (slot.ref == -2) {
           return false;  // a ridge shared by more than two new facets
         } else {
           const int other = slot.ref;
           facets_[static_cast<std::size_t>(other / 8)].nb[other % 8] = static_cast<int>(ni);
-          facets_[ni].nb[j] = other / 8;
+          facets_[ni].nb[slots[d]] = other / 8;
           slot.ref = -2;
           ++matched;
         }
@@ -346,7 +364,8 @@ class ExpandingPolytope {
 
   struct Slot {
     std::uint64_t key = 0;
-    int ref = -1;  // -1 empty, -2 matched, else facet * 8 + slot
+    int ref = -1;  // -2 matched, else facet * 8 + slot
+    std::uint32_t generation = 0;  // the link_new_facets() call that filled it; else empty
   };
 
   std::vector<Facet> facets_;
@@ -357,6 +376,7 @@ class ExpandingPolytope {
   std::vector<std::pair<int, int>> horizon_;
   std::vector<Slot> table_;
   int stamp_ = 0;
+  std::uint32_t generation_ = 0;  // of link_new_facets() calls (Slot::generation)
 };
 
 }  // namespace grasp_tool::detail
