@@ -79,7 +79,6 @@ int select_simplex(Impl& w, const Input& in, double tol) {
     }
   }
   w.simplex.push_back(i0);
-  if (!(extent > tol)) return 0;
   const int m = static_cast<int>(w.ids.size());
   if (w.resid.size() < std::size_t(m) * d) w.resid.resize(std::size_t(m) * d);
   double* R = w.resid.data();
@@ -88,7 +87,10 @@ int select_simplex(Impl& w, const Input& in, double tol) {
   double r[hull_detail::kMaxHullDim];
   int next = i1;
   for (int k = 0; k < d; ++k) {
-    if (k > 0) {
+    // The first step takes the other extreme along that axis, unless the extent there is
+    // within tol: then the point furthest from i0 (a set whose extent is within tol on every
+    // axis can still have a point sqrt(d) tol from i0, which is rank 1; found by fuzzing).
+    if (k > 0 || !(extent > tol)) {
       next = -1;
       double best = tol * tol;
       for (int i = 0; i < m; ++i) {
@@ -197,24 +199,33 @@ bool mark_extreme(Impl& w, const HullResult& res, const Input& in, double angle_
   return all;
 }
 
+/// Whether every point is within tol of every facet and every facet's vertex order agrees
+/// with its outward normal (QuickHull::orientation > 0). The second fails where a cone facet
+/// inherited its vertex order from a flat sliver: a facet with two near-duplicate vertices
+/// (v_k within about 1e-10 of the affine hull of its other vertices) whose ridge with the
+/// horizon facet g is non-convex within the tolerance (v_k just above g), so that "f with v_k
+/// replaced by p" gets the wrong orientation although p is well above f (3 facets of 849k in
+/// the seeds 3 to 6 sweep of test_hull.cpp). Neither the pencil nor a bound tells it cheaply
+/// in build_cone; such builds are risky (a sliver was met), so it is checked here.
 template <int D>
-bool contains_all(const QuickHull<D>& qh, const Input& in, double tol) {
+bool valid_hull(const QuickHull<D>& qh, const Input& in, double tol) {
   for (int f = 0; f < qh.pool_size(); ++f) {
     if (!qh.alive(f)) continue;
+    if (!(qh.orientation(f) > 0.0)) return false;
     for (int q = 0; q < in.n; ++q)
       if (qh.distance(f, q) > tol) return false;
   }
   return true;
 }
 
-/// After a risky build (QuickHull::risky), whether every point is within tol; if not, sets
-/// w.widen for convex_hull to retry with a larger tolerance. Not checked when it would cost
-/// more than about 50 ms (5e7 distances; large 3-D clouds): such near-degenerate input is left
-/// unverified (docs/hull.md).
+/// After a risky build (QuickHull::risky), whether the hull is valid (valid_hull); if not,
+/// sets w.widen for convex_hull to retry with a larger tolerance. Not checked when it would
+/// cost more than about 50 ms (5e7 distances; large 3-D clouds): such near-degenerate input is
+/// left unverified (docs/hull.md).
 template <int D>
 bool verified(Impl& w, const QuickHull<D>& qh, const Input& in, double tol) {
   const double facets = double(qh.pool_size()) - double(w.free_ids.size());
-  if (!qh.risky() || double(in.n) * facets > 5e7 || contains_all(qh, in, tol)) return true;
+  if (!qh.risky() || double(in.n) * facets > 5e7 || valid_hull(qh, in, tol)) return true;
   w.widen = true;
   return false;
 }
@@ -284,7 +295,7 @@ void hull_full_rank(Impl& w, const Input& in, double tol, double scale, const Hu
     bool ok = static_cast<int>(w.ids.size()) > in.d && select_simplex<D>(w, in, tol) == in.d;
     if (ok) {
       qh.build();
-      ok = contains_all(qh, in, tol);
+      ok = valid_hull(qh, in, tol);
     }
     if (!ok) {
       reset_ids(w, in.n);

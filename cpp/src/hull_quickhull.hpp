@@ -60,6 +60,7 @@ class QuickHull {
     w_.free_ids.clear();
     w_.pending.clear();
     w_.dropped.clear();
+    w_.near.clear();
     w_.excluded.clear();  // left by a build that threw (alloc resets the flags)
     dipped_ = false;
     ever_dipped_ = false;
@@ -108,9 +109,10 @@ class QuickHull {
       if (w_.flag[q]) continue;
       w_.flag[q] = 1;  // duplicates in ids are taken once
       int best = -1;
-      double bd = tol_;
+      double bd = tol_, top = -1.0;
       for (int f = 0; f <= d; ++f) {
         const double dist = distance(f, q);
+        top = std::max(top, dist);
         if (dist > bd) {
           bd = dist;
           best = f;
@@ -119,7 +121,7 @@ class QuickHull {
       if (best >= 0)
         add_outside(best, q, bd);
       else
-        w_.dropped.push_back(q);
+        drop(q, top);
     }
     for (int f = 0; f <= d; ++f)
       if (w_.furthest[f] >= 0) w_.pending.push_back(f);
@@ -131,37 +133,23 @@ class QuickHull {
         if (!alive(f) || w_.furthest[f] < 0) continue;
         add_point(f);
       }
+      // A point dropped as inside while up to tol above a facet (w.near) is inside the hull
+      // within tol only as far as that facet goes: near a sharp ridge it can be far outside
+      // the hull in Euclidean distance, and a later facet cutting that ridge then has it above
+      // by more than tol (seen: 1.13 tol, a duplicated 4-contact wrench set jittered by 1e-9).
+      // So near points are tested again against the finished hull; those above a facet go
+      // back into an outside set and the build goes on.
       // A cone over a facet visible as coplanar (p up to tol below it) dips below that
-      // facet's plane, so a point dropped earlier as inside within tol can end up above a
-      // new facet by more than tol. Then the dropped points are tested again and those
-      // above some facet go back into an outside set. (No dip: nothing to do; for grasp
-      // wrench sets every point is a vertex and the list is empty.)
-      if (!dipped_ || w_.dropped.empty()) break;
+      // facet's plane, so any point dropped earlier can end up above a new facet by more
+      // than tol: then every dropped point is tested again. (No dip: nothing to do; for grasp
+      // wrench sets every point is a vertex and the lists are empty.)
+      const bool all = dipped_ && !w_.dropped.empty();
+      if (!all && w_.near.empty()) break;
       if (round > n_) throw std::runtime_error("convex_hull: points kept leaving the hull (numerical failure)");
-      ever_dipped_ = true;
+      ever_dipped_ |= all;
       dipped_ = false;
-      std::size_t kept = 0;
-      for (std::size_t i = 0; i < w_.dropped.size(); ++i) {
-        const int q = w_.dropped[i];
-        int best = -1;
-        double bd = tol_;
-        for (int f = 0; f < w_.pool_size; ++f) {
-          if (!alive(f)) continue;
-          const double dist = distance(f, q);
-          if (dist > bd) {
-            bd = dist;
-            best = f;
-          }
-        }
-        if (best < 0) {
-          w_.dropped[kept++] = q;
-        } else {
-          if (w_.furthest[best] < 0) w_.pending.push_back(best);
-          add_outside(best, q, bd);
-        }
-      }
-      if (kept == w_.dropped.size()) break;
-      w_.dropped.resize(kept);
+      const int moved = (all ? retest(w_.dropped) : 0) + retest(w_.near);
+      if (moved == 0) break;
     }
   }
 
@@ -338,6 +326,40 @@ class QuickHull {
     }
   }
 
+  /// A point found inside (within tol of every facet it was tested against, `top` the largest
+  /// of those distances) leaves the build: into w.near when it was above one (build tests it
+  /// again), else into w.dropped.
+  void drop(int q, double top) { (top > 0.0 ? w_.near : w_.dropped).push_back(q); }
+
+  /// Tests the points of `list` against every live facet: those more than tol above one go
+  /// into its outside set (and it is queued), the others stay in the list. Returns how many
+  /// moved.
+  int retest(std::vector<int>& list) {
+    std::size_t kept = 0;
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      const int q = list[i];
+      int best = -1;
+      double bd = tol_;
+      for (int f = 0; f < w_.pool_size; ++f) {
+        if (!alive(f)) continue;
+        const double dist = distance(f, q);
+        if (dist > bd) {
+          bd = dist;
+          best = f;
+        }
+      }
+      if (best < 0) {
+        list[kept++] = q;
+      } else {
+        if (w_.furthest[best] < 0) w_.pending.push_back(best);
+        add_outside(best, q, bd);
+      }
+    }
+    const int moved = static_cast<int>(list.size() - kept);
+    list.resize(kept);
+    return moved;
+  }
+
   void add_point(int f0) {
     const int p = w_.furthest[f0];
     find_visible(f0, p);
@@ -467,6 +489,11 @@ class QuickHull {
       const double b = df * offset(g) - dg * offset(f);
       const double inv_len = 1.0 / a.norm();
       dipped_ |= df < 0.0;
+      // A dip beyond rounding (not exact coplanarity, df ~ -1e-17 in a wrench set) can leave
+      // a vertex of a neighbouring facet that was within tol of f's plane above the new facet
+      // by more than tol (not v_k: the fold test below covers that one; seen: 1.13 tol, a
+      // duplicated wrench set jittered by 1e-9 at a widened tolerance): convex_hull verifies.
+      risky_ |= df < -64.0 * rounding_;
       const double inv = (df < 0.0 && a.dot(interior_) > b) ? -inv_len : inv_len;
       a *= inv;
       offset_mut(nf) = b * inv;
@@ -499,10 +526,11 @@ class QuickHull {
       // with p within 25 coplanarity margins of both planes, so tested on slivers only (a
       // d x d determinant; never met in the wrench-set benchmark); f is then kept out of the
       // visible set like a fold (p is below its plane). If f cannot be (the first visible
-      // facet), add_point fails the build (a wider tolerance is tried). Not caught: the same
-      // with p far below g (|dg| ~ 0.07; 3 facets of 849k over 432 near-degenerate sets,
-      // seeds 3 to 6 of test_hull's sweep; testing those too would also test exact
-      // coplanarity, df ~ -1e-17, a third of a wrench set's cone facets).
+      // facet), add_point fails the build (a wider tolerance is tried). Not caught here: a
+      // cone facet over a flat sliver f (two near-duplicate vertices, v_k within rounding of
+      // aff(ridge)) whose ridge with g is non-convex within tol inherits a wrong order even
+      // with p well above f (3 facets of 849k in seeds 3 to 6 of the sweep); such builds are
+      // risky, and convex_hull's check (valid_hull in hull.cpp) tests every facet's order.
       if (__builtin_expect(sliver, 0)) check_inverted(f, nf);
     }
   }
@@ -658,11 +686,12 @@ class QuickHull {
         const int nq = w_.next[q];
         if (q != p) {
           bool placed = false;
+          double top = -1.0;
           // The cone facets built on f's own horizon ridges are the likeliest.
-          for (int t = own0; t < own1 && !placed; ++t) placed = try_place(w_.new_list[t], q);
+          for (int t = own0; t < own1 && !placed; ++t) placed = try_place(w_.new_list[t], q, top);
           for (int t = 0; t < nn && !placed; ++t)
-            if (t < own0 || t >= own1) placed = try_place(w_.new_list[t], q);
-          if (!placed) w_.dropped.push_back(q);
+            if (t < own0 || t >= own1) placed = try_place(w_.new_list[t], q, top);
+          if (!placed) drop(q, top);
         }
         q = nq;
       }
@@ -673,8 +702,9 @@ class QuickHull {
       if (w_.furthest[nf] >= 0) w_.pending.push_back(nf);
   }
 
-  bool try_place(int f, int q) {
+  bool try_place(int f, int q, double& top) {
     const double dist = distance(f, q);
+    top = std::max(top, dist);
     if (dist <= tol_) return false;
     add_outside(f, q, dist);
     return true;

@@ -27,6 +27,7 @@ struct HullWorkspace::Impl {
   // Points.
   std::vector<int> next;   // intrusive singly linked outside lists
   std::vector<int> dropped;  // points found inside (within tol) and dropped from the build
+  std::vector<int> near;     // dropped points that were above a facet (by tol at most): retested
   std::vector<int> ids;    // the points taking part in the current build
   std::vector<int> flag;   // per-point scratch (vertex slot, used-as-vertex marks)
 

@@ -15,6 +15,8 @@ endfunction()
 
 # Hull (issue 2). The CGAL comparison lives in its own translation unit: CGAL compiles slowly.
 grasp_tool_add_test(test_hull test_hull.cpp)
+# Inputs that once broke the hull (tests/data/hull) and the longer near-degenerate sweep (issue 18)
+grasp_tool_add_test(test_hull_regressions test_hull_regressions.cpp)
 option(GRASP_TOOL_TEST_CGAL "Also the CGAL comparison test (slow to compile)" ON)
 if(GRASP_TOOL_TEST_CGAL)
   find_package(CGAL REQUIRED)
