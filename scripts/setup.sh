@@ -21,6 +21,8 @@ if ((with_tests)); then
   # A real browser for the web-page tests (headless, software WebGL; the live view's test
   # drives it through chromium-driver, the offline viewer's uses its --screenshot).
   apt_packages+=(chromium chromium-driver)
+  # libFuzzer for fuzz/run.sh (the hull fuzzer): Debian's default clang and its runtimes.
+  apt_packages+=(clang libclang-rt-dev)
 fi
 python_bin=${PYTHON:-python3}
 if ! "$python_bin" -c 'import venv, ensurepip' >/dev/null 2>&1; then
