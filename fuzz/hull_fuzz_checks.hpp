@@ -8,7 +8,7 @@
 //   normal (det[a, v1 - v0, ..., v_{d-1} - v0] > 0); the vertices' centroid strictly inside;
 //   the vertex list sorted, the union of the facets' vertices; the volume within the bounding
 //   box;
-//   (the tolerance here is result.tolerance plus 8 roundings of a distance, see with_rounding)
+//   (the tolerance here is result.tolerance plus rounding, see with_rounding)
 // - the rank against the singular values of the centred points (a robust rank: a set within
 //   tol of a k-flat has sigma_{k+1} <= 2 tol sqrt(N), so rank >= j when sigma_j is above that;
 //   and rank < j when every point is within tol / 1000 of the best (j-1)-flat);
@@ -55,10 +55,13 @@ inline int induced_sign(const int* v, int d, int skip, std::vector<int>& ridge) 
   return sign;
 }
 
-/// The tolerance plus the rounding of one distance (the hull's own 8 d eps scale, times 8):
-/// relative_tolerance 0 promises containment up to rounding only (docs/hull.md).
+/// The tolerance plus rounding: 8 roundings of one distance (the hull's own 8 d eps scale) for a
+/// tolerance > 0; for a tolerance of 0, the hull's coplanarity floor of 64 roundings, which a
+/// cone over a facet visible as coplanar can dip by (found: 0.22 of it, 1.5e-13 of the scale,
+/// with coordinates of 1e12; docs/hull.md).
 inline double with_rounding(const grasp_tool::HullResult& h, const Eigen::MatrixXd& P) {
-  return h.tolerance + 64.0 * double(P.rows()) * std::numeric_limits<double>::epsilon() * P.cwiseAbs().maxCoeff();
+  const double rounding = 8.0 * double(P.rows()) * std::numeric_limits<double>::epsilon() * P.cwiseAbs().maxCoeff();
+  return h.tolerance > 0.0 ? h.tolerance + 8.0 * rounding : 64.0 * rounding;
 }
 
 inline void check_rank(const Case& c, const grasp_tool::HullResult& h) {
