@@ -1,5 +1,5 @@
 """Simulated operator study (docs/study.md): simulated participants grasp each object without
-help (a habitual grasp around the middle of the object, with placement and force noise) and
+help (the habitual grasp of :mod:`grasp_tool.study_prior`, with placement and force noise) and
 with help (aiming at the target contacts, then following the assist session's suggestions
 for a number of correction steps); every trial is scored by an AssistSession. Writes
 ``trials.csv`` in the analysis format, deterministic for a seed, and a sweep over the
@@ -16,10 +16,11 @@ from typing import Optional, Sequence
 import numpy as np
 
 from .study import TRIAL_COLUMNS
+from .study_prior import Prior, hand_site, natural_grasp
 from .study_analysis import GRASPS, Trial, csv_text, summarize, _png
 from .results import check_output, write_bytes_atomic
 
-__all__ = ["Operator", "natural_grasp", "Simulation", "simulate"]
+__all__ = ["Operator", "Prior", "natural_grasp", "Simulation", "simulate"]
 
 #: The paper's objects (the built-ins).
 DEFAULT_OBJECTS = ("screwdriver", "hammer", "tweezers")
@@ -29,16 +30,18 @@ DEFAULT_OBJECTS = ("screwdriver", "hammer", "tweezers")
 class Operator:
     """How a simulated participant behaves (units: m, N, s).
 
-    sigma: placement noise, the standard deviation of each coordinate of a fingertip around
-        where it aims (m); each participant's own sigma is sigma * exp(skill_spread * z).
+    sigma: placement noise (m); each participant's own sigma is sigma * exp(skill_spread * z).
+        With help, the standard deviation of each coordinate of a fingertip around its marker,
+        along the surface; without help, the habitual grasp's hand rolls about the long axis by
+        an arc of that standard deviation and each finger slides along the axis by it.
     force_sigma: relative force noise: a finger presses f_max * max(0, 1 + force_sigma z).
     steps: correction steps with assistance (0: place at the target once and stop).
     compliance: fraction of the suggested displacement (and force change) a step carries out.
     motor_noise: a correction move of length L lands with noise of standard deviation
         motor_noise * L per coordinate.
-    spread: the fingers opposing the thumb span middle +- spread x length along the long axis.
     habit: standard deviation (degrees) of each participant's habitual roll of the grasp
         about the long axis.
+    prior: where the participant grasps without help (:class:`grasp_tool.study_prior.Prior`).
     frame_period: nominal seconds per scored frame (the trial's duration: frames x period).
     """
 
@@ -48,9 +51,9 @@ class Operator:
     compliance: float = 0.7
     motor_noise: float = 0.2
     skill_spread: float = 0.3
-    spread: float = 0.1
     habit: float = 15.0
     frame_period: float = 1.0
+    prior: Prior = Prior()
 
     def __post_init__(self):
         for name in ("sigma", "force_sigma", "motor_noise", "skill_spread", "frame_period"):
@@ -59,46 +62,12 @@ class Operator:
                 raise ValueError(f"{name}: expected a finite number >= 0, got {v!r}")
         if not (0 < self.compliance <= 1):
             raise ValueError(f"compliance: expected a fraction in (0, 1], got {self.compliance!r}")
-        if not (0 <= self.spread <= 0.5):
-            raise ValueError(f"spread: expected a fraction in [0, 0.5], got {self.spread!r}")
+        if not isinstance(self.prior, Prior):
+            raise ValueError(f"prior: expected a grasp_tool.study_prior.Prior, got {type(self.prior).__name__}")
         if not (math.isfinite(self.habit) and self.habit >= 0):
             raise ValueError(f"habit: expected a finite number >= 0 (degrees), got {self.habit!r}")
         if not (isinstance(self.steps, int) and 0 <= self.steps <= 100):
             raise ValueError(f"steps: expected an integer 0..100, got {self.steps!r}")
-
-
-def natural_grasp(obj, fingers: int, roll: float = 0.0, spread: float = 0.1, band: float = 0.025) -> np.ndarray:
-    """Where a person grasps without help (the prior, not the optimum): (fingers, 3) surface
-    points of a thumb opposing the other fingers around the middle of the object's length
-    along its longest principal axis (PCA of the surface sample). The thumb (finger 0) closes
-    at the middle along the smallest principal axis (across the object's thinnest side: the
-    tweezers' arms, the flat of the hammer's handle), turned by `roll` radians about the
-    long axis; the other fingers close from the opposite side, spread evenly along the axis
-    over middle +- `spread` x length. Each finger is the surface sample point within
-    +- `band` x length of its axial position whose direction from the axis is closest to its
-    closing side.
-    """
-    pts = np.asarray(obj.samples.points, float)
-    centre = pts.mean(axis=0)
-    _, _, vt = np.linalg.svd(pts - centre, full_matrices=False)
-    axis, e2, e3 = vt[0], vt[1], vt[2]
-    rel = pts - centre
-    s = rel @ axis
-    radial = rel - np.outer(s, axis)
-    radial /= np.maximum(np.linalg.norm(radial, axis=1, keepdims=True), 1e-300)
-    mid, length = 0.5 * (s.min() + s.max()), s.max() - s.min()
-    thumb = math.sin(roll) * e2 + math.cos(roll) * e3
-    others = fingers - 1
-    offsets = [0.0] + [spread * (2 * k / (others - 1) - 1) if others > 1 else 0.0 for k in range(others)]
-    out = []
-    for i, off in enumerate(offsets):
-        side = thumb if i == 0 else -thumb
-        near = np.abs(s - (mid + off * length)) <= band * length
-        if not near.any():
-            near = np.ones(len(s), bool)
-        score = np.where(near, radial @ side, -np.inf)
-        out.append(pts[np.argmax(score)])
-    return np.array(out)
 
 
 def _tangential(z: np.ndarray, normals: np.ndarray) -> np.ndarray:
@@ -128,6 +97,7 @@ class Simulation:
     budget: Optional[int] = None
     seed: int = 0
     _targets: dict = field(default_factory=dict, repr=False)
+    _sites: dict = field(default_factory=dict, repr=False)
 
     def __post_init__(self):
         from .objects import load_object
@@ -172,10 +142,18 @@ class Simulation:
         rng = np.random.default_rng([self.seed, oi, GRASPS.index(grasp), int(round(mu * 1000)),
                                      participant, number, int(assisted)])
         sigma = op.sigma * skill
-        aim = session.target_points if assisted else natural_grasp(self.objects[oi], n, roll, op.spread)
         forces = f_max * np.maximum(0.0, 1.0 + op.force_sigma * rng.standard_normal(n))
-        at_aim = session.update(aim, forces)
-        raw = at_aim.points + sigma * _tangential(rng.standard_normal((n, 3)), at_aim.normals)
+        if assisted:  # each fingertip aims at its marker and lands off it along the surface
+            at_aim = session.update(session.target_points, forces)
+            raw = at_aim.points + sigma * _tangential(rng.standard_normal((n, 3)), at_aim.normals)
+        else:  # the habitual grasp; the noise rolls the hand and slides the fingers along the axis
+            key = (oi, grasp, op.prior)
+            if key not in self._sites:
+                self._sites[key] = hand_site(self.objects[oi], grasp, op.prior)
+            site = self._sites[key]
+            z = rng.standard_normal(n + 1)
+            raw = natural_grasp(self.objects[oi], n, grasp, op.prior, roll + sigma * z[0] / site.half_width,
+                                sigma * z[1:], site)
         frame = self._place(session, raw, forces)
         frames = 1
         for _ in range(op.steps if assisted else 0):

@@ -15,7 +15,7 @@ import grasp_tool
 from grasp_tool import study
 from grasp_tool.cli import main
 from grasp_tool.study_analysis import read_trials, summarize, TrialError, tukey_outliers
-from grasp_tool.study_simulation import Operator, Simulation, natural_grasp
+from grasp_tool.study_simulation import Operator, Prior, Simulation, natural_grasp
 
 HEADER = "participant,object,grasp,mu,assisted,trial,quality,value,duration\n"
 
@@ -229,21 +229,85 @@ def test_zero_noise_with_assistance_reaches_the_target():
     assert prior.quality < 0.99 * target.quality
 
 
-def test_natural_grasp_opposes_thumb_and_fingers_around_the_middle():
-    obj = grasp_tool.load_object("hammer")
-    pts = natural_grasp(obj, 3, roll=0.0, spread=0.1, band=0.025)
+def _axis_frame(obj):
     s = np.asarray(obj.samples.points)
     c = s.mean(0)
-    axis, _, thin = np.linalg.svd(s - c)[2]
-    proj = (s - c) @ axis
-    mid, length = 0.5 * (proj.min() + proj.max()), np.ptp(proj)
-    along = (pts - c) @ axis - mid
-    assert abs(along[0]) <= 0.025 * length + 1e-12  # the thumb at the middle
-    assert along[1:] == pytest.approx([-0.1 * length, 0.1 * length], abs=0.025 * length)
-    side = (pts - c) @ thin
-    assert side[0] * side[1] < 0 and side[0] * side[2] < 0  # fingers opposite the thumb
-    normals = grasp_tool.objects.surface_normals(obj, pts)
-    assert normals[0] @ thin * side[0] < 0  # inward normal: the thumb presses across the thin side
+    axis = np.linalg.svd(s - c)[2][0]
+    return c, axis
+
+
+def _radial(pts, c, axis):
+    rel = pts - c
+    return rel - np.outer(rel @ axis, axis)
+
+
+def test_prior_power_wraps_the_screwdriver_handle():
+    obj = grasp_tool.load_object("screwdriver")  # handle 30 mm across, shaft 6 mm (docs/objects.md)
+    prior = Prior()
+    pts = natural_grasp(obj, 3, "power", prior)
+    c, axis = _axis_frame(obj)
+    radial = _radial(pts, c, axis)
+    assert np.linalg.norm(radial, axis=1) == pytest.approx([0.015] * 3, abs=0.0015)  # on the handle, not the shaft
+    along = (pts - c) @ axis
+    handle = (np.asarray(obj.samples.points) - c) @ axis
+    handle = handle[np.linalg.norm(_radial(np.asarray(obj.samples.points), c, axis), axis=1) > 0.01]
+    assert abs(along[0] - 0.5 * (handle.min() + handle.max())) < 0.006  # thumb at the handle's middle
+    assert abs(along[2] - along[1]) == pytest.approx(prior.span, abs=0.002)
+    for k in (1, 2):  # the fingers oppose the thumb across the handle
+        cos = radial[0] @ radial[k] / np.linalg.norm(radial[0]) / np.linalg.norm(radial[k])
+        assert math.degrees(math.acos(np.clip(cos, -1, 1))) == pytest.approx(180, abs=4)
+
+
+def test_prior_power_holds_the_hammer_by_its_handle_not_its_head():
+    obj = grasp_tool.load_object("hammer")  # handle along y, head at its +y end (docs/objects.md)
+    pts = natural_grasp(obj, 3, "power", Prior())
+    v = np.asarray(obj.vertices)
+    head = v[:, 1].max() - 0.032  # the head is 32 mm along y
+    assert (pts[:, 1] < head - 0.02).all()
+    assert (np.abs(pts[:, 0]) < 0.016).all()  # across the handle (30 mm in x), not on the head's arms
+
+
+def test_prior_precision_pinches_through_the_centre_of_mass():
+    for name in ("screwdriver", "hammer", "tweezers"):
+        obj = grasp_tool.load_object(name)
+        pts = natural_grasp(obj, 3, "precision", Prior())
+        c, axis = _axis_frame(obj)
+        along = (pts - c) @ axis - (np.zeros(3) - c) @ axis  # relative to the centre of mass
+        assert abs(along[0]) < 0.003, name
+        assert np.abs(along[1:]) == pytest.approx([Prior().pinch / 2] * 2, abs=0.003), name
+
+
+@pytest.mark.parametrize("name,share", [("screwdriver", 0.6), ("hammer", 0.15)])
+def test_prior_power_grasps_are_force_closure_without_noise(name, share):
+    # A habitual grasp must hold the object: at zero placement and force noise every
+    # participant's no-help power grasp (they differ in the roll they hold it at) is force closure
+    # and reaches a fair share of the optimum (measured at mu 0.3: screwdriver 77%, hammer 20%;
+    # the previous prior, at the middle of the length, gave 18% and 10% and lost force closure
+    # on the hammer for some rolls). The tweezers are left out: three point contacts pinching
+    # one 2-4 mm prong are nearly collinear (docs/study.md).
+    sim = Simulation([name], grasps=("power",), mus=(0.3,), budget=400)
+    exact = Operator(sigma=0.0, force_sigma=0.0)
+    target = sim.target(0, "power", 0.3).quality
+    q = np.array([sim.trial(exact, 0, "power", 0.3, p, 0, False).quality for p in range(8)])
+    assert (q > 0).all(), q
+    assert np.median(q) > share * target, (q, target)
+
+
+def test_prior_power_mostly_holds_under_noise():
+    # With 1 cm of placement noise most no-help power grasps stay force closure (the hand rolls
+    # and the fingers slide along the handle; they still close in opposition).
+    sim = Simulation(["screwdriver"], grasps=("power",), mus=(0.3,), budget=400)
+    trials = sim.run(Operator(sigma=0.01), 6, 3, conditions=(False,))
+    assert np.mean([t.quality > 0 for t in trials]) >= 0.8
+
+
+def test_prior_rejects_bad_parameters():
+    with pytest.raises(ValueError, match="prior max_width: expected > 0"):
+        Prior(max_width=0.0)
+    with pytest.raises(ValueError, match="prior span: expected a finite number >= 0"):
+        Prior(span=float("nan"))
+    with pytest.raises(ValueError, match="prior: expected a grasp_tool.study_prior.Prior"):
+        Operator(prior={"span": 0.05})
 
 
 def test_f_max_scales_quality_not_the_change():
