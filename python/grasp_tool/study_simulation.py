@@ -86,7 +86,7 @@ class _Target:
 @dataclass
 class Simulation:
     """A simulated study: objects (names for built-ins, or loaded objects), grasp types and
-    friction coefficients; targets from ``optimize`` (contacts, budget, seed) computed once
+    friction coefficients; targets from ``optimize`` (contacts, budget, seed, constraints) computed once
     per object, grasp and mu and cached here."""
 
     objects: Sequence
@@ -96,6 +96,7 @@ class Simulation:
     contacts: int = 3
     budget: Optional[int] = None
     seed: int = 0
+    constraints: Optional[dict] = None  # of the targets' search (optimize), e.g. {"max_aperture": 0.1}
     _targets: dict = field(default_factory=dict, repr=False)
     _sites: dict = field(default_factory=dict, repr=False)
 
@@ -122,7 +123,7 @@ class Simulation:
 
             obj = self.objects[oi]
             res = optimize(obj, contacts=self.contacts, mu=mu, grasp=grasp, seed=self.seed,
-                           budget=self.budget, f_max=self.f_max[grasp])
+                           budget=self.budget, f_max=self.f_max[grasp], constraints=self.constraints)
             if not res.found:
                 raise ValueError(f"{obj.name}: optimize found no force-closure {grasp} grasp at mu {mu:g}")
             session = AssistSession(obj, res, grasp=grasp, mu=mu, f_max=self.f_max[grasp])

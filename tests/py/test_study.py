@@ -281,10 +281,10 @@ def test_prior_precision_pinches_through_the_centre_of_mass():
 def test_prior_power_grasps_are_force_closure_without_noise(name, share):
     # A habitual grasp must hold the object: at zero placement and force noise every
     # participant's no-help power grasp (they differ in the roll they hold it at) is force closure
-    # and reaches a fair share of the optimum (measured at mu 0.3: screwdriver 77%, hammer 20%;
-    # the previous prior, at the middle of the length, gave 18% and 10% and lost force closure
-    # on the hammer for some rolls). The tweezers are left out: three point contacts pinching
-    # one 2-4 mm prong are nearly collinear (docs/study.md).
+    # and reaches a fair share of the optimum (measured with these budget-400 targets:
+    # screwdriver 69%, hammer 19%; the previous prior, at the middle of the length, gave 18% and
+    # 10% at mu 0.5). The tweezers are left out: three point contacts pinching one 2-4 mm
+    # prong are nearly collinear (docs/study.md).
     sim = Simulation([name], grasps=("power",), mus=(0.3,), budget=400)
     exact = Operator(sigma=0.0, force_sigma=0.0)
     target = sim.target(0, "power", 0.3).quality
