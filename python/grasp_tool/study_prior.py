@@ -19,9 +19,10 @@ A person does not search for the optimum; they use a habitual grasp of the objec
   al. 2020; Kleinholdermann et al. 2013), the fingers opposing the thumb `pinch` apart along
   the long axis;
 - each finger touches where it lands while closing: the first hit on the mesh of a ray along
-  its closing direction towards the long axis (a ray that passes through a gap, as between the
-  tweezers' prongs, or lands on a side the finger does not face, is moved sideways until it
-  hits a face turned towards the finger).
+  its closing direction (a ray that passes through a gap, as between the tweezers' prongs, or
+  lands on a side the finger does not face, is moved sideways until it hits a face turned
+  towards the finger). The thumb closes towards the long axis; the other fingers squeeze
+  against it along its contact normal, from the other side.
 
 Placement noise moves the hand, not each fingertip across the closing direction: the hand is
 rolled about the long axis by an arc of sigma on the surface and each finger slides along the
@@ -103,6 +104,8 @@ def hand_site(obj, grasp: str, prior: Prior = Prior(), bin_width: float = 0.005)
     The object is cut into slices `bin_width` long along its long principal axis (PCA of the
     surface samples); a slice's width is its larger extent across the axis.
     """
+    if grasp not in ("power", "precision"):
+        raise ValueError(f"grasp: expected 'power' or 'precision', got {grasp!r}")
     pts = np.asarray(obj.samples.points, float)
     mean = pts.mean(axis=0)
     _, _, vt = np.linalg.svd(pts - mean, full_matrices=False)
@@ -119,7 +122,7 @@ def hand_site(obj, grasp: str, prior: Prior = Prior(), bin_width: float = 0.005)
         if sel.any():
             width[b] = max(np.ptp(u[sel]), np.ptp(v[sel]))
     fits = (width > 0) & (width <= prior.max_width)
-    if not fits.any():  # nothing fits a hand: hold it by the middle anyway
+    if not fits.any():  # nothing fits a hand: take the whole object as the part
         fits = width > 0
     # Half the width most of the fitting length has (a quantile, not the maximum: the slice
     # where a handle joins a head is partly both and wider than either).
@@ -133,6 +136,7 @@ def hand_site(obj, grasp: str, prior: Prior = Prior(), bin_width: float = 0.005)
         lo, hi = s.min(), s.max()
     centre = mean + at * axis
     near = (edges[1:] >= at - prior.pinch) & (edges[:-1] <= at + prior.pinch) & (width > 0)
+    near = near if near.any() else width > 0
     half = 0.5 * float(np.median(width[first:last + 1] if grasp == "power" else width[near]))
     reach = 2.0 * float(np.max(np.linalg.norm(rel - np.outer(s, axis), axis=1))) + 1e-3
     return HandSite(centre, axis, thin, side, float(lo - at), float(hi - at), max(half, 1e-4), reach)
@@ -169,6 +173,8 @@ def natural_grasp(obj, fingers: int, grasp: str = "power", prior: Prior = Prior(
     """
     if not (isinstance(fingers, int) and fingers >= 2):
         raise ValueError(f"fingers: expected an integer >= 2, got {fingers!r}")
+    if grasp not in ("power", "precision"):
+        raise ValueError(f"grasp: expected 'power' or 'precision', got {grasp!r}")
     site = site or hand_site(obj, grasp, prior)
     others = fingers - 1
     spread = (prior.span if grasp == "power" else prior.pinch) / 2.0
@@ -203,16 +209,18 @@ def _land(obj, verts, faces, outward, start, d, lateral, finger):
     the tweezers' prongs) or onto a side the finger does not face (outward normal more than 45
     degrees from d) is not where a fingertip's pad lands. Returns (point (3,), face index)."""
     shifts = np.concatenate([[0.0], np.repeat(np.arange(1, 201) * 5e-4, 2) * np.tile([1.0, -1.0], 200)])
-    for tried in (shifts[:1], shifts):  # usually the straight ray lands
+    first_touch = None
+    for tried in np.split(shifts, [1] + list(range(17, len(shifts), 16))):  # 16 rays at a time: bounded memory
         origins = start + np.outer(tried, lateral)
         t, f = ray_hits(verts, faces, origins, -d)
         good = np.flatnonzero((f >= 0) & (outward[np.maximum(f, 0)] @ d > math.cos(math.radians(45))))
         if len(good):
-            break
-    if not len(good):  # nothing faces the finger here (an end cap's rim): the first touch
-        good = np.flatnonzero(f >= 0)
-    if not len(good):
+            k = good[0]  # the smallest shift
+            return origins[k] - t[k] * d, int(f[k])
+        if first_touch is None and (f >= 0).any():
+            k = int(np.flatnonzero(f >= 0)[0])
+            first_touch = (origins[k] - t[k] * d, int(f[k]))
+    if first_touch is None:
         raise ValueError(f"{getattr(obj, 'name', 'object')}: finger {finger} touches nothing within 10 cm "
                          "of the hand's axis")
-    k = good[0]  # the smallest shift
-    return origins[k] - t[k] * d, int(f[k])
+    return first_touch  # nothing faces the finger here (an end cap's rim): where it first touches

@@ -308,6 +308,8 @@ def test_prior_rejects_bad_parameters():
         Prior(span=float("nan"))
     with pytest.raises(ValueError, match="prior: expected a grasp_tool.study_prior.Prior"):
         Operator(prior={"span": 0.05})
+    with pytest.raises(ValueError, match="grasp: expected 'power' or 'precision', got 'pinch'"):
+        natural_grasp(grasp_tool.load_object("hammer"), 3, "pinch")
 
 
 def test_f_max_scales_quality_not_the_change():
