@@ -74,14 +74,30 @@ constexpr double kRankTolerance = 1e-9;      // singular values below this * sig
 constexpr double kSeparationMargin = 1e-12;  // certificate margin, relative to the scale
 
 /// Rank of a 6 x N set from the R factor of its transpose (accurate, a few microseconds).
+/// R is accumulated block by block, R'^T R' = R^T R + B B^T for the next columns B, by the QR
+/// of [R; B^T] in a matrix of fixed capacity: nothing is allocated, whatever N (this runs for
+/// every grasp below rank 6: all of 2 contacts, duplicates, mu = 0).
 int precise_rank(const Eigen::Ref<const WrenchMatrix>& w, double relative_tolerance) {
   if (w.cols() == 0) return 0;
+  constexpr int kRows = 48;  // capacity of the stacked matrix: R and up to 42 more columns
+  using Stack = Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::ColMajor, kRows, 6>;
   Eigen::Matrix<double, 6, 6> R = Eigen::Matrix<double, 6, 6>::Zero();
-  if (w.cols() >= 6) {
-    Eigen::HouseholderQR<Eigen::Matrix<double, Eigen::Dynamic, 6>> qr(w.transpose());
-    R = qr.matrixQR().topRows<6>().triangularView<Eigen::Upper>();
+  if (w.cols() < 6) {
+    R.leftCols(w.cols()) = w;  // same singular values as w
   } else {
-    R.leftCols(w.cols()) = w;
+    Stack stack;
+    Eigen::HouseholderQR<Stack> qr(kRows, 6);
+    Eigen::Index done = 0;
+    while (done < w.cols()) {
+      const Eigen::Index r0 = done ? 6 : 0;  // the first block has no R yet
+      const Eigen::Index k = std::min<Eigen::Index>(kRows - r0, w.cols() - done);
+      stack.resize(r0 + k, 6);
+      if (r0) stack.topRows<6>() = R;
+      stack.bottomRows(k) = w.middleCols(done, k).transpose();
+      qr.compute(stack);  // >= 6 rows: the first block has all of w's columns or 48
+      R = qr.matrixQR().topRows<6>().triangularView<Eigen::Upper>();
+      done += k;
+    }
   }
   Eigen::JacobiSVD<Eigen::Matrix<double, 6, 6>> svd(R);
   const auto& s = svd.singularValues();

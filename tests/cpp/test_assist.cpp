@@ -408,6 +408,7 @@ TEST_F(AssistTest, BadSessionArgumentsThrow) {
 }
 
 TEST_F(AssistTest, NoAllocationPerFrameAfterWarmUp) {
+  GRASP_TOOL_SKIP_WITHOUT_MALLOC_COUNTER();
   AssistOptions o;
   o.fingers = 4;
   AssistSession s(obj_->mesh, *target_, o);

@@ -408,6 +408,7 @@ TEST(Hull, ErrorsNameTheProblem) {
 }
 
 TEST(Hull, NoAllocationAfterWarmUp) {
+  GRASP_TOOL_SKIP_WITHOUT_MALLOC_COUNTER();
   std::mt19937 rng(13);
   std::vector<MatrixXd> sets;
   for (int t = 0; t < 120; ++t) sets.push_back(hull_test::grasp_wrenches(3 + t % 6, 8, 0.3 + 0.1 * (t % 5), rng));

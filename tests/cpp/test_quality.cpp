@@ -6,6 +6,7 @@
 
 #include <Eigen/Geometry>
 #include <Eigen/LU>
+#include <Eigen/QR>
 
 #include <atomic>
 #include <cmath>
@@ -19,17 +20,9 @@
 #include <string>
 #include <vector>
 
-using namespace grasp_tool;
+#include "malloc_counter.hpp"  // sees malloc too: Eigen allocates with it
 
-// ---- allocation counter (global operator new of this test binary) --------------------------
-static std::atomic<std::int64_t> g_allocations{0};
-void* operator new(std::size_t size) {
-  ++g_allocations;
-  if (void* p = std::malloc(size ? size : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+using namespace grasp_tool;
 
 namespace {
 
@@ -542,6 +535,7 @@ TEST(Batch, IndependentOfTheThreadCount) {
 }
 
 TEST(Workspace, NoAllocationAfterWarmUp) {
+  GRASP_TOOL_SKIP_WITHOUT_MALLOC_COUNTER();
   const Sample& s = hammer();
   const GraspProblem problem(s.points, s.normals, 0.5, options_for(s));
   const GraspIndexMatrix g = random_grasps(4000, 3, problem.num_samples(), 8);
@@ -557,6 +551,52 @@ TEST(Workspace, NoAllocationAfterWarmUp) {
   for (int r = 2000; r < 4000; ++r) hulls += evaluate_grasp(problem, g.row(r).data(), 3, ws).stage == DecisionStage::FullHull;
   EXPECT_GT(hulls, 0);
   EXPECT_EQ(g_allocations.load() - before, 0) << "allocations in 2000 evaluations after warm-up";
+}
+
+TEST(Workspace, TheCounterSeesMalloc) {
+  // Eigen's dynamic matrices allocate with malloc, not operator new: the counter must see both.
+  GRASP_TOOL_SKIP_WITHOUT_MALLOC_COUNTER();
+  const long c0 = g_allocations.load();
+  Eigen::MatrixXd a = Eigen::MatrixXd::Random(40, 6);
+  volatile double sink = Eigen::HouseholderQR<Eigen::MatrixXd>(a).matrixQR()(0, 0);
+  static_cast<void>(sink);
+  EXPECT_GE(g_allocations.load() - c0, 2);
+}
+
+TEST(Workspace, NoAllocationOnTwoContactAndDegenerateGrasps) {
+  // Below rank 6 the cheap rank certificate fails and the accurate rank decides: every
+  // 1- and 2-contact grasp (two contacts never resist a torque about the line through them),
+  // grasps with a contact twice, and mu = 0 (each contact one wrench). For L1 and L-infinity.
+  GRASP_TOOL_SKIP_WITHOUT_MALLOC_COUNTER();
+  const Sample& s = hammer();
+  for (GwsType gws : {GwsType::L1, GwsType::LInfinity})
+    for (double mu : {0.0, 0.5}) {
+      WrenchSpaceOptions o = options_for(s);
+      o.gws = gws;
+      const GraspProblem problem(s.points, s.normals, mu, o);
+      std::vector<GraspIndexMatrix> sets;
+      for (int n = 1; n <= 4; ++n) {
+        GraspIndexMatrix g = random_grasps(200, n, problem.num_samples(), 41 * n + 5);
+        for (int r = 0; r < g.rows(); r += 2)
+          if (n > 1) g(r, n - 1) = g(r, 0);
+        sets.push_back(g);
+      }
+      GraspWorkspace ws;
+      for (const GraspIndexMatrix& g : sets)  // warm-up on the same grasps, both methods
+        for (int r = 0; r < g.rows(); ++r) {
+          evaluate_grasp(problem, g.row(r).data(), static_cast<int>(g.cols()), ws);
+          evaluate_grasp(problem, g.row(r).data(), static_cast<int>(g.cols()), ws, EvalMethod::FullHull);
+        }
+      const long before = g_allocations.load();
+      int degenerate = 0;
+      for (const GraspIndexMatrix& g : sets)
+        for (int r = 0; r < g.rows(); ++r)
+          degenerate += evaluate_grasp(problem, g.row(r).data(), static_cast<int>(g.cols()), ws).rank < 6;
+      EXPECT_EQ(g_allocations.load() - before, 0)
+          << "allocations in 800 evaluations of 1..4 contacts, mu " << mu
+          << (gws == GwsType::L1 ? ", L1" : ", L-infinity");
+      EXPECT_GT(degenerate, 400);  // at least every 1- and 2-contact grasp
+    }
 }
 
 // ---- L-infinity: the Minkowski sum of the contacts' conv({0} U {w_ij}) (issue 21) ----------
@@ -622,6 +662,7 @@ TEST(LInfinity, ForceClosureAsUnderL1AndEpsilonBetweenL1AndNTimesL1) {
 }
 
 TEST(LInfinity, NoAllocationAfterWarmUp) {
+  GRASP_TOOL_SKIP_WITHOUT_MALLOC_COUNTER();
   const Sample& s = hammer();
   WrenchSpaceOptions o = options_for(s);
   o.gws = GwsType::LInfinity;
