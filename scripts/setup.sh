@@ -18,6 +18,10 @@ apt_packages=(g++ make libeigen3-dev libassimp-dev)
 apt_packages+=(libegl1 libegl-mesa0 libgl1-mesa-dri)
 if ((with_tests)); then
   apt_packages+=(libcgal-dev libgmp-dev libmpfr-dev libqhull-dev libgtest-dev)
+  # The sanitizer builds (scripts/sanitize.sh): clang with its sanitizer runtimes and
+  # llvm-symbolizer (readable reports), LLVM's OpenMP runtime with its Archer tool for
+  # ThreadSanitizer. Unversioned names: clang 14 on Debian 12, 19 on Debian 13.
+  apt_packages+=(clang libclang-rt-dev llvm libomp-dev)
   # A real browser for the web-page tests (headless, software WebGL; the live view's test
   # drives it through chromium-driver, the offline viewer's uses its --screenshot).
   apt_packages+=(chromium chromium-driver)

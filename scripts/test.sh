@@ -17,5 +17,7 @@ printf '[test] building the shared-library C++ tests in build/cpp-shared\n' >&2
     -DGRASP_TOOL_BUILD_TESTS=ON -DGRASP_TOOL_TEST_CGAL=OFF >/dev/null &&
   .venv/bin/cmake --build build/cpp-shared &&
   .venv/bin/ctest --test-dir build/cpp-shared --output-on-failure -j2; } || status=1
+# The C++ tests under ASan + UBSan, the multithreaded ones under TSan (build/asan, build/tsan).
+bash scripts/sanitize.sh || status=1
 .venv/bin/python -m pytest "$@" || status=1
 exit $status

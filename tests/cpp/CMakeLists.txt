@@ -42,6 +42,10 @@ grasp_tool_add_test(test_search test_search.cpp)
 
 # Live assistance (issue 12)
 grasp_tool_add_test(test_assist test_assist.cpp)
+# The hot-path entries with the malloc-seeing counter (issue 18)
+grasp_tool_add_test(test_allocations test_allocations.cpp)
+# Sessions in several threads (issue 18: run under ThreadSanitizer by scripts/sanitize.sh)
+grasp_tool_add_test(test_assist_threads test_assist_threads.cpp)
 # Contact regions (issue 20)
 grasp_tool_add_test(test_contact_regions test_contact_regions.cpp)
 # Search internals (issue 17): the private headers of cpp/src, one test per file. They call
