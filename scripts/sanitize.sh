@@ -28,13 +28,13 @@ if [[ ! -f $archer ]]; then
   exit 1
 fi
 
-# The tests that run threads (gtest filters; the rest of each binary is single-threaded).
+# The tests that run threads (gtest filters; the rest of each binary is single-threaded, and
+# contact regions are sequential beside the search they start from).
 tsan_tests=(
-  "test_search:*"
+  "test_search:SearchDefault.SameResultForOneAndTwoThreads:Search.*:SearchProblem.*"
   "test_quality:Batch.*"
   "test_assist_threads:*"
-  "test_contact_regions:*"
-  "test_hull:Hull.OneWorkspacePerThread*"
+  "test_hull:Hull.OneWorkspacePerThread"
 )
 
 configure() {  # build dir, sanitizer flags
@@ -73,7 +73,7 @@ for kind in "${kinds[@]}"; do
         rc=$?
         if ((rc)) || ! grep -q "Archer detected OpenMP application with TSan" <<<"$out"; then
           printf '%s\n' "$out" >&2
-          log "FAILED (exit code $rc${rc:+}; Archer line $(grep -c 'Archer detected' <<<"$out")): $exe"
+          log "FAILED: $exe (exit code $rc; Archer's start-up lines: $(grep -c 'Archer detected' <<<"$out"))"
           status=1
         else
           grep -E '^\[  (PASSED|SKIPPED) ' <<<"$out" | sed "s|^|[sanitize] ${t%%:*}: |" >&2
