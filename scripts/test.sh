@@ -17,5 +17,11 @@ printf '[test] building the shared-library C++ tests in build/cpp-shared\n' >&2
     -DGRASP_TOOL_BUILD_TESTS=ON -DGRASP_TOOL_TEST_CGAL=OFF >/dev/null &&
   .venv/bin/cmake --build build/cpp-shared &&
   .venv/bin/ctest --test-dir build/cpp-shared --output-on-failure -j2; } || status=1
+# The C++ tests under ASan + UBSan, the multithreaded ones under TSan (build/asan, build/tsan),
+# on request: GRASP_TOOL_SANITIZE=1. Not yet in CI: two more builds of the library, and five
+# tests over 15 min under ASan on a loaded machine (docs/reliability.md).
+if [[ "${GRASP_TOOL_SANITIZE:-0}" == 1 ]]; then
+  bash scripts/sanitize.sh || status=1
+fi
 .venv/bin/python -m pytest "$@" || status=1
 exit $status
