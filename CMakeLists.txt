@@ -124,7 +124,8 @@ target_link_libraries(grasp_tool_mesh_reader PRIVATE grasp_tool_mesh_scene)
 grasp_tool_own_flags(grasp_tool_mesh_reader)
 
 # grasp_tool::mesh: load_mesh (mesh_io.hpp); assimp stays private.
-add_library(grasp_tool_mesh cpp/src/mesh_io.cpp $<TARGET_OBJECTS:grasp_tool_mesh_scene>)
+add_library(grasp_tool_mesh cpp/src/mesh_io.cpp cpp/src/mesh_size_check.cpp
+  $<TARGET_OBJECTS:grasp_tool_mesh_scene>)
 add_library(grasp_tool::mesh ALIAS grasp_tool_mesh)
 grasp_tool_library(grasp_tool_mesh mesh GRASP_TOOL_MESH_API mesh_export.hpp)
 target_link_libraries(grasp_tool_mesh PUBLIC grasp_tool_core PRIVATE assimp::assimp ${CMAKE_DL_LIBS})

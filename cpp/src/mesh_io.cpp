@@ -10,6 +10,7 @@
 
 #include "mesh_reply.hpp"
 #include "mesh_scene.hpp"
+#include "mesh_size_check.hpp"
 
 #include <dlfcn.h>
 #include <fcntl.h>
@@ -242,6 +243,7 @@ LoadedMesh load_mesh(const std::string& path, const LoadOptions& options) {
   for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
   const bool trusted = ext == ".stl" && check_binary_stl_size(path, size);
   if (ext == ".ply") check_ply_header(path, size);
+  detail::check_declared_sizes(path, ext, size);
 
   if (ext.empty()) fail(path, "has no file extension, so its format is unknown");
   if (!detail::scene_extension_supported(ext))

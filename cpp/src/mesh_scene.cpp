@@ -97,6 +97,9 @@ Mesh read_scene(const std::string& path, const std::string& ext) {
   if (!scene) {
     std::string why = importer.GetErrorString();
     if (why.empty()) why = "unknown reason";
+    if (why.find("bad_alloc") != std::string::npos)  // the reader's memory limit, or the machine's
+      fail(path, "cannot be read as '" + ext + "': it needs more memory than a file of its size "
+                 "may (assimp: " + why + "); it probably declares more data than it holds");
     fail(path, "cannot be read as '" + ext + "' (assimp: " + why + ")");
   }
   if (!scene->mRootNode) fail(path, "the file holds no scene");
