@@ -24,6 +24,12 @@ inline std::string format_g(double x) {
   return s.str();
 }
 
+/// Edges of a linearised friction cone: at least 3 (a cone), at most 1024 (each edge is a
+/// wrench of every contact: 10^9 edges asked for 144 GB).
+inline void check_cone_edges(int m) {
+  if (m < 3 || m > 1024) fail("cone_edges", "an integer in [3, 1024]", m);
+}
+
 inline std::string nan_at(Eigen::Index column) {
   return "a NaN or Inf at column " + std::to_string(column);
 }

@@ -20,6 +20,7 @@
 #include "expanding_polytope.hpp"
 #include "min_norm_point.hpp"
 #include "minkowski_precision.hpp"
+#include "thread_count.hpp"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
@@ -629,7 +630,7 @@ void evaluate_grasps(const GraspProblem& problem, const Eigen::Ref<const GraspIn
   const int K = problem.num_samples();
   for (Eigen::Index r = 0; r < k; ++r)
     for (int c = 0; c < n; ++c) check_index(grasps(r, c), K, r, c);
-  if (threads <= 0) threads = omp_get_max_threads();
+  threads = detail::thread_count(threads, "threads");
   if (static_cast<int>(workspaces.size()) < threads) workspaces.resize(static_cast<std::size_t>(threads));
   results.resize(static_cast<std::size_t>(k));
   std::exception_ptr error;

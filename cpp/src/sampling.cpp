@@ -1,6 +1,7 @@
 // Surface sampling. Sample k is a pure function of (seed, k) (a counter-based generator), so
 // the result does not depend on how the loop is split across threads.
 #include "grasp_tool/sampling.hpp"
+#include "thread_count.hpp"
 
 #include <Eigen/Geometry>
 #include <omp.h>
@@ -231,15 +232,16 @@ std::vector<int> eliminate(const Eigen::Matrix3Xd& P, double area, int count) {
 }  // namespace
 
 SurfaceSample sample_surface(const Mesh& mesh, const SampleOptions& options) {
-  if (options.count < 0)
-    throw std::invalid_argument("sample_surface: count must be >= 0, got " +
+  if (options.count < 0 || options.count > kMaxSamples)
+    throw std::invalid_argument("sample_surface: count must be in [0, " +
+                                std::to_string(kMaxSamples) + "], got " +
                                 std::to_string(options.count));
   if (options.method == SampleMethod::even && options.oversampling < 2)
     throw std::invalid_argument("sample_surface: oversampling must be >= 2, got " +
                                 std::to_string(options.oversampling));
   SurfaceSample out;
   const FaceTable t = face_table(mesh);
-  const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
+  const int threads = detail::thread_count(options.threads, "sample_surface: threads");
   if (options.count == 0) {
     out.points.resize(3, 0);
     out.normals.resize(3, 0);

@@ -7,6 +7,7 @@
 #include "knn_grid.hpp"
 #include "search_certificate.hpp"
 #include "search_detail.hpp"
+#include "thread_count.hpp"
 
 #include <omp.h>
 
@@ -71,7 +72,7 @@ SearchProblem::SearchProblem(const GraspProblem& problem, int contacts, GraspTyp
   knn_k_ = std::max(0, std::min(neighbors, L - 1));
   // k-nearest allowed neighbours (exact, a uniform grid; rows are independent, so the
   // parallel build gives the same table for any thread count).
-  detail::knn_table(P, allowed_list_, knn_k_, knn_, threads > 0 ? threads : omp_get_max_threads());
+  detail::knn_table(P, allowed_list_, knn_k_, knn_, detail::thread_count(threads, "threads"));
 }
 
 bool SearchProblem::grasp_ok(const int* idx) const {

@@ -8,6 +8,7 @@
 
 #include "search_directions.hpp"
 #include "search_pairs.hpp"
+#include "thread_count.hpp"
 
 #include <omp.h>
 
@@ -160,7 +161,7 @@ void run_certificate(const SearchProblem& problem, const SearchOptions& options,
   const int A = static_cast<int>(anchors.size());
   cert.anchors = A;
   std::vector<std::uint8_t> done(static_cast<std::size_t>(A), 0);
-  const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
+  const int threads = detail::thread_count(options.threads, "threads");
   std::vector<CertificateWorkspace> cws(static_cast<std::size_t>(threads));
 
   // Progress in anchors, a deadline from the certificate's start, a cancel stops it.

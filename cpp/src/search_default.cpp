@@ -11,6 +11,7 @@
 #include "search_directions.hpp"
 #include "search_local.hpp"
 #include "search_tasks.hpp"
+#include "thread_count.hpp"
 
 #include <omp.h>
 
@@ -83,7 +84,7 @@ SearchResult run_default(const SearchProblem& problem, const SearchOptions& opti
                                                          : (sweep_applies(sh) ? 16000 : 4000);
   control.budget = budget;
   control.progress_in_time = timed_only;
-  const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
+  const int threads = detail::thread_count(options.threads, "threads");
   const std::size_t ggl_size = options.ggl_size > 0 ? static_cast<std::size_t>(options.ggl_size) : 64;
 
   init_base_directions(sh);

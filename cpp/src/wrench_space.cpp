@@ -12,7 +12,7 @@
 namespace grasp_tool {
 
 void validate(const WrenchSpaceOptions& o) {
-  if (o.cone_edges < 3) detail::fail("cone_edges", "an integer >= 3", o.cone_edges);
+  detail::check_cone_edges(o.cone_edges);
   if (!(std::isfinite(o.f_max) && o.f_max > 0)) detail::fail("f_max", "a finite value > 0", o.f_max);
   if (!(std::isfinite(o.torque_scale) && o.torque_scale > 0))
     detail::fail("torque_scale", "a finite value > 0 (the object radius by default)", o.torque_scale);
@@ -34,7 +34,7 @@ void tangent_basis(const Eigen::Vector3d& n, Eigen::Vector3d& t1, Eigen::Vector3
 }
 
 Eigen::Matrix3Xd friction_cone_edges(const Eigen::Vector3d& normal, double mu, int m) {
-  if (m < 3) detail::fail("cone_edges", "an integer >= 3", m);
+  detail::check_cone_edges(m);
   if (!(std::isfinite(mu) && mu >= 0)) detail::fail("mu", "a finite value >= 0", mu);
   Eigen::Vector3d t1, t2;
   tangent_basis(normal, t1, t2);
@@ -106,7 +106,7 @@ void primitive_wrenches(const Eigen::Ref<const Eigen::Matrix3Xd>& positions,
   for (Eigen::Index i = 0; i < n; ++i)
     if (!(std::isfinite(normal_forces[i]) && normal_forces[i] >= 0))
       detail::fail("normal_forces", "finite values >= 0", normal_forces[i]);
-  if (cone_edges < 3) detail::fail("cone_edges", "an integer >= 3", cone_edges);
+  detail::check_cone_edges(cone_edges);
   if (!(std::isfinite(torque_scale) && torque_scale > 0))
     detail::fail("torque_scale", "a finite value > 0", torque_scale);
   if (!center.allFinite()) detail::fail("center", "finite coordinates", "a NaN or Inf");

@@ -19,6 +19,10 @@ from typing import Optional, Tuple, Union
 import numpy as np
 
 from . import _core
+from .quality import MAX_THREADS
+
+#: Most surface samples load_object draws (kMaxSamples of sampling.hpp).
+MAX_SAMPLES = 10_000_000
 
 #: Raised when a mesh cannot be loaded; a ValueError whose message names the file.
 MeshError = _core.MeshError
@@ -226,8 +230,9 @@ def load_object(
     # scale and units are checked and resolved once, in C++ (resolve_units).
     scale_f = None if scale is None else _number(scale, "scale")
     units_s = "" if units is None else str(units)
-    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 0:
-        raise ValueError(f"load_object: samples must be an integer >= 0, got {samples!r}")
+    if (isinstance(samples, bool) or not isinstance(samples, (int, np.integer))
+            or not 0 <= samples <= MAX_SAMPLES):
+        raise ValueError(f"load_object: samples must be an integer in [0, {MAX_SAMPLES}], got {samples!r}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2**64:
         raise ValueError(f"load_object: seed must be an integer in [0, 2**64), got {seed!r}")
     if density is not None and mass is not None:
@@ -235,8 +240,9 @@ def load_object(
     dens = _positive_or_zero(density, "density")
     mass_f = _positive_or_zero(mass, "mass")
     if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer))
-                                or threads < 1):
-        raise ValueError(f"load_object: threads must be an integer >= 1 or None, got {threads!r}")
+                                or not 1 <= threads <= MAX_THREADS):
+        raise ValueError(f"load_object: threads must be an integer in [1, {MAX_THREADS}] or None, "
+                         f"got {threads!r}")
     common = dict(samples=int(samples), seed=int(seed), density=dens, mass=mass_f, even=bool(even),
                   threads=0 if threads is None else int(threads))
 

@@ -13,6 +13,11 @@ import numpy as np
 
 from . import _core
 
+#: Most threads and friction-cone edges a call accepts (the C++ bounds, cpp/src/thread_count.hpp
+#: and check.hpp): a million threads crashed OpenMP, 10^9 edges asked for 144 GB.
+MAX_THREADS = 1024
+MAX_CONE_EDGES = 1024
+
 __all__ = [
     "grasp_quality",
     "evaluate_grasps",
@@ -65,8 +70,8 @@ def _positive(name, value, allow_zero=False):
 
 
 def _cone_edges(value):
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 3:
-        raise ValueError(f"cone_edges: expected an integer >= 3, got {value!r}")
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 3 <= value <= MAX_CONE_EDGES:
+        raise ValueError(f"cone_edges: expected an integer in [3, {MAX_CONE_EDGES}], got {value!r}")
     return int(value)
 
 
@@ -193,8 +198,9 @@ def evaluate_grasps(points, normals, grasps, *, mu, torque_scale, cone_edges=DEF
     mu = _positive("mu", mu, allow_zero=True)
     if threads is None:
         threads = 0
-    elif isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
-        raise ValueError(f"threads: expected None or an integer >= 1, got {threads!r}")
+    elif (isinstance(threads, bool) or not isinstance(threads, (int, np.integer))
+          or not 1 <= threads <= MAX_THREADS):
+        raise ValueError(f"threads: expected None or an integer in [1, {MAX_THREADS}], got {threads!r}")
     if method not in ("fast", "full_hull"):
         raise ValueError(f"method: expected 'fast' or 'full_hull', got {method!r}")
     opts = _options(cone_edges=cone_edges, f_max=f_max, torque_scale=torque_scale,

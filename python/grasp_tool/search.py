@@ -17,7 +17,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from . import _core
-from .quality import DEFAULT_CONE_EDGES, DEFAULT_F_MAX, _options, _points, load_wrench
+from .quality import DEFAULT_CONE_EDGES, DEFAULT_F_MAX, MAX_THREADS, _options, _points, load_wrench
 
 __all__ = ["optimize", "Constraints", "Grasp", "GraspTable", "SearchStats", "OptimizeResult"]
 
@@ -198,8 +198,8 @@ def _budget(budget):
     if budget is None:
         return 0, 0.0
     if isinstance(budget, numbers.Integral) and not isinstance(budget, bool):
-        if budget < 1:
-            raise ValueError(f"budget: expected a positive number of evaluations, got {budget!r}")
+        if not 1 <= budget < 2**63:  # the C++ counter is int64
+            raise ValueError(f"budget: expected a positive number of evaluations (< 2**63), got {budget!r}")
         return int(budget), 0.0
     if isinstance(budget, str) and budget.strip().lower().endswith("s"):
         try:
@@ -210,7 +210,7 @@ def _budget(budget):
         unknown = set(budget) - {"evaluations", "seconds"}
         if not unknown and budget:
             ev = budget.get("evaluations")
-            ev = 0 if ev is None else _int("budget['evaluations']", ev, 1)
+            ev = 0 if ev is None else _int("budget['evaluations']", ev, 1, 2**63 - 1)
             sec = budget.get("seconds")
             return ev, 0.0 if sec is None else _seconds(sec, budget)
     raise ValueError("budget: expected None, an int number of evaluations, a string like '2s', or "
@@ -342,7 +342,7 @@ def optimize(obj, *, contacts=3, mu=0.5, grasp="power", strategy="default", seed
         raise ValueError(f"strategy: expected 'default' or 'paper', got {strategy!r}")
     seed = _int("seed", seed, 0, 2**64 - 1)
     max_evaluations, max_seconds = _budget(budget)
-    nthreads = 0 if threads is None else _int("threads", threads, 1)
+    nthreads = 0 if threads is None else _int("threads", threads, 1, MAX_THREADS)
     if progress is not None and not callable(progress):
         raise ValueError(f"progress: expected None or a callable progress(done, total), got {progress!r}")
     c = Constraints.from_value(constraints)

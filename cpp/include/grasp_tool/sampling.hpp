@@ -22,9 +22,13 @@ enum class SampleMethod {
   even,
 };
 
+/// Most points sample_surface() draws: 10^7 (0.5 GB of samples, and the search's tables on
+/// top); more is a typo or a hostile option, refused before any allocation.
+inline constexpr int kMaxSamples = 10'000'000;
+
 /// Options of sample_surface().
 struct SampleOptions {
-  int count = 2000;                  ///< K >= 0 points
+  int count = 2000;                  ///< K points, 0 <= K <= kMaxSamples
   std::uint64_t seed = 0;
   SampleMethod method = SampleMethod::random;
   int oversampling = 5;              ///< even only: candidates per output point, >= 2
@@ -35,7 +39,7 @@ struct SampleOptions {
 
 /// K points on the surface of `mesh` (validated, outward winding), in the mesh's frame, with
 /// the inward unit normal of the face each lies on. Throws std::invalid_argument for
-/// count < 0, oversampling < 2, or a mesh with no area.
+/// count < 0 or > kMaxSamples, oversampling < 2, threads > 1024, or a mesh with no area.
 GRASP_TOOL_API SurfaceSample sample_surface(const Mesh& mesh, const SampleOptions& options = {});
 
 }  // namespace grasp_tool
