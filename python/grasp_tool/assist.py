@@ -22,6 +22,7 @@ from typing import Optional
 import numpy as np
 
 from . import _core
+from . import safe_json
 
 __all__ = ["AssistSession", "AssistFrame", "Suggestion", "pose_vector"]
 
@@ -139,7 +140,7 @@ def _read_result_json(path) -> dict:
     """The parsed result.json of ``optimize`` (its rows are checked by _target; a file already
     read with grasp_tool.read_grasps can be passed as its GraspSpec instead)."""
     try:
-        data = json.loads(Path(path).read_text(encoding="utf-8"))
+        data = safe_json.loads(Path(path).read_text(encoding="utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ValueError(f"target {path}: not valid JSON ({exc})") from exc
     if not isinstance(data, dict):

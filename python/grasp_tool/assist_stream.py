@@ -14,6 +14,7 @@ import json
 from typing import IO, Iterable, Optional
 
 from .assist import AssistSession
+from . import safe_json
 
 __all__ = ["run", "process_line", "read_log", "LOG_SCHEMA"]
 
@@ -37,7 +38,7 @@ def _parse(line: str):
         return None, "empty line: expected a JSON object with points and forces"
     try:
         # NaN/Infinity literals are accepted here so that the session names them per finger.
-        data = json.loads(text)
+        data = safe_json.loads(text)
     except json.JSONDecodeError as exc:
         return None, f"not valid JSON: {exc.msg} at column {exc.colno}"
     if not isinstance(data, dict):
@@ -121,9 +122,11 @@ def read_log(path) -> tuple:
     with open(path, encoding="utf-8") as f:
         for number, line in enumerate(f, start=1):
             try:
-                records.append(json.loads(line))
+                records.append(safe_json.loads(line))
             except json.JSONDecodeError as exc:
                 raise ValueError(f"{path}:{number}: not a JSON line ({exc.msg})") from exc
+            if not isinstance(records[-1], dict):
+                raise ValueError(f"{path}:{number}: expected a JSON object, got {type(records[-1]).__name__}")
     if not records or records[0].get("record") != "header" or records[0].get("schema") != LOG_SCHEMA:
         raise ValueError(f"{path}: expected a header record with schema {LOG_SCHEMA!r} on line 1")
     frames = records[1:]
@@ -182,7 +185,7 @@ def serve_zmq(session: AssistSession, address: str, pattern: str, log: Optional[
 
 def _is_stop(line: str) -> bool:
     try:
-        return json.loads(line) == {"stop": True}
+        return safe_json.loads(line) == {"stop": True}
     except ValueError:
         return False
 

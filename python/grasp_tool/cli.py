@@ -10,6 +10,7 @@ and --quiet is not given.
 from __future__ import annotations
 
 import json
+import math
 import os
 import sys
 from pathlib import Path
@@ -21,6 +22,9 @@ EXIT_INTERRUPTED = 130  # 128 + SIGINT, what shells report for Ctrl-C
 PREFIX = "grasp-tool: error:"
 UNITS = ("mm", "cm", "m", "in")
 GRASPS = ("power", "precision")
+# The library's bounds (objects.MAX_SAMPLES, quality.MAX_THREADS / MAX_CONE_EDGES), here so
+# that `--help` loads no compiled module.
+MAX_SAMPLES, MAX_THREADS, MAX_CONE_EDGES = 10_000_000, 1024, 1024
 # Version of the GWS definitions written into the outputs: 2 since the L-infinity set includes
 # each contact's zero force (issue 21; results of --gws Linf written before are wrong).
 GWS_DEFINITION = 2
@@ -112,6 +116,21 @@ def main():
 # Option types
 
 
+class FiniteFloat(click.FloatRange):
+    """click.FloatRange that also refuses NaN and infinity (every range test is false for NaN,
+    so click's own type lets `--scale nan` through to the library)."""
+
+    def convert(self, value, param, ctx):
+        v = super().convert(value, param, ctx)
+        if not math.isfinite(v):
+            self.fail(f"expected a finite number, got {value!r}", param, ctx)
+        return v
+
+
+#: Seeds are unsigned 64-bit integers in the library.
+SEED = click.IntRange(0, 2**64 - 1)
+
+
 class MuList(click.ParamType):
     """Friction coefficients: "0.5", "0.3,0.5", or (from a config file) a number or a list."""
 
@@ -152,7 +171,7 @@ class Budget(click.ParamType):
                     return {"seconds": seconds}
             else:
                 evaluations = int(text)
-                if evaluations > 0:
+                if 0 < evaluations < 2**63:  # the library's counter is int64
                     return {"evaluations": evaluations}
         except ValueError:
             pass
@@ -225,8 +244,9 @@ def _load_config(ctx, param, path):
     try:
         with open(path, "rb") as f:
             data = tomllib.load(f)
-    except tomllib.TOMLDecodeError as exc:
-        raise click.BadParameter(f"{path}: not valid TOML ({_one_line(exc)})", ctx, param)
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError, RecursionError) as exc:
+        why = "nested too deeply" if isinstance(exc, RecursionError) else _one_line(exc)
+        raise click.BadParameter(f"{path}: not valid TOML ({why})", ctx, param) from None
     data = data.get(ctx.command.name, data) if isinstance(data.get(ctx.command.name), dict) else data
     # Keys are the long option names (--max-aperture: max-aperture or max_aperture).
     names = {}
@@ -251,9 +271,9 @@ def _mesh_options(f):
     """How a mesh is read and sampled (optimize, evaluate, batch)."""
     f = click.option("--units", type=click.Choice(UNITS), default=None,
                      help="Unit of the mesh file's coordinates (converted to metres).")(f)
-    f = click.option("--scale", type=click.FloatRange(min=0.0, min_open=True), default=None,
+    f = click.option("--scale", type=FiniteFloat(min=0.0, min_open=True), default=None,
                      help="Scale factor from the mesh file's coordinates to metres.")(f)
-    f = click.option("--samples", type=click.IntRange(min=10), default=2000, show_default=True,
+    f = click.option("--samples", type=click.IntRange(10, MAX_SAMPLES), default=2000, show_default=True,
                      help="Surface sample size (candidate contact points).")(f)
     return f
 
@@ -269,7 +289,7 @@ def _object_options(f):
 
 def _load_options(f):
     """--load and --mass: the external load a grasp must resist (condition 2)."""
-    f = click.option("--mass", type=click.FloatRange(min=0.0), default=None,
+    f = click.option("--mass", type=FiniteFloat(min=0.0), default=None,
                      help="Object mass in kg: its weight (-z, 9.81 m/s^2, at the centre of mass) is "
                           "added to the load the grasp must resist.")(f)
     return click.option("--load", type=Wrench(), default=None, metavar="FX,FY,FZ,TX,TY,TZ",
@@ -395,15 +415,15 @@ def _search_options(f):
                      show_default=True, help="Grasp type: power (max epsilon), precision (min radius), both."),
         click.option("--strategy", type=click.Choice(["default", "paper"]), default="default",
                      show_default=True, help="Search strategy: ours, or the paper's genetic algorithm."),
-        click.option("--seed", type=int, default=0, show_default=True, help="Random seed (samples and search)."),
+        click.option("--seed", type=SEED, default=0, show_default=True, help="Random seed (samples and search)."),
         click.option("--budget", type=Budget(), default=None, metavar="N|Ss",
                      help="Search budget: N evaluations (5000) or S seconds, written with an s (2s). "
                           "Default: the strategy's."),
-        click.option("--threads", type=click.IntRange(min=1), default=None,
+        click.option("--threads", type=click.IntRange(1, MAX_THREADS), default=None,
                      help="Threads per search (default: all cores; batch: 1 per worker)."),
-        click.option("--max-aperture", type=click.FloatRange(min=0.0, min_open=True), default=None,
+        click.option("--max-aperture", type=FiniteFloat(min=0.0, min_open=True), default=None,
                      help="Largest distance between two contacts, in metres (gripper opening)."),
-        click.option("--min-spacing", type=click.FloatRange(min=0.0), default=None,
+        click.option("--min-spacing", type=FiniteFloat(min=0.0), default=None,
                      help="Smallest distance between two contacts, in metres (finger width). Default: "
                           "0.01 (a finger's width) for precision grasps, none for power grasps; 0 for the "
                           "paper's unconstrained measure."),
@@ -418,14 +438,14 @@ def _search_options(f):
                      help="Grasp wrench space: L1 (sum of contact forces bounded) or Linf (each bounded)."),
         click.option("--visuals/--no-visuals", default=True, show_default=True,
                      help="Write PNG, GLB and HTML visuals besides result.json."),
-        click.option("--regions", type=click.FloatRange(0.0, 1.0, min_open=True), default=None,
+        click.option("--regions", type=FiniteFloat(0.0, 1.0, min_open=True), default=None,
                      metavar="FRACTION",
                      help="Add each grasp's contact regions: every choice of one point per finger region "
                           "keeps force closure and FRACTION of the quality (docs/regions.md; L1 only)."),
         click.option("--certify", is_flag=True,
                      help="Prove the grasp optimal over the sample (3 contacts, power, L1): exhaustive "
                           "branch and bound."),
-        click.option("--certify-seconds", type=click.FloatRange(min=0.0, min_open=True), default=None,
+        click.option("--certify-seconds", type=FiniteFloat(min=0.0, min_open=True), default=None,
                      help="Time limit of --certify in seconds (then the certificate may be incomplete)."),
     ]):
         f = option(f)
@@ -654,30 +674,30 @@ def _table(doc: dict, out_dir: Path, labels: dict) -> str:
 @_object_options
 @click.option("--grasp-file", type=click.Path(exists=True, dir_okay=False), required=True,
               help="The grasp: a grasp file (see docs/cli.md) or a result.json of `optimize`.")
-@click.option("--mu", type=click.FloatRange(min=0.0), default=None,
+@click.option("--mu", type=FiniteFloat(min=0.0), default=None,
               help="Friction coefficient (default: the grasp file's, else 0.5).")
 @click.option("--grasp", type=click.Choice(GRASPS), default=None,
               help="Grasp type the value is computed for (default: the target's, else power); "
                    "with a result.json, which of its results to take.")
 @click.option("--target", type=float, default=None,
               help="Optimal quality to compare with (default: the grasp file's target).")
-@click.option("--cone-edges", type=click.IntRange(min=3), default=8, show_default=True,
+@click.option("--cone-edges", type=click.IntRange(3, MAX_CONE_EDGES), default=8, show_default=True,
               help="Edges of the linearised friction cones.")
 @click.option("--gws", type=click.Choice(["L1", "Linf"]), default="L1", show_default=True,
               help="Grasp wrench space: L1 (sum of contact forces bounded) or Linf (each bounded).")
 @_load_options
-@click.option("--f-max", "f_max", type=click.FloatRange(min=0.0, min_open=True), default=None,
+@click.option("--f-max", "f_max", type=FiniteFloat(min=0.0, min_open=True), default=None,
               help="Largest normal force per finger, N (default: the result.json's, else 1); "
                    "unused when the grasp file gives measured forces.")
 @click.option("--allow-mesh-mismatch", is_flag=True,
               help="Evaluate even when the grasp file records another mesh (sha256) or scale.")
-@click.option("--surface-tolerance", type=click.FloatRange(min=0.0), default=0.003, show_default=True,
+@click.option("--surface-tolerance", type=FiniteFloat(min=0.0), default=0.003, show_default=True,
               help="Largest distance of a contact from the mesh surface, in metres.")
 @click.option("--load-gws", type=click.Choice(["L1", "Linf"]), default=None,
               help="GWS condition 2 is judged on (default: --gws). L1: all fingers together "
                    "push with one f_max; Linf: each finger up to f_max (can these fingers hold "
                    "this load).")
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the surface sample.")
+@click.option("--seed", type=SEED, default=0, show_default=True, help="Seed of the surface sample.")
 @_format_option
 def evaluate(mesh, object_name, samples, scale, units, grasp_file, mu, grasp, target, cone_edges, gws,
              load, mass, f_max, allow_mesh_mismatch, surface_tolerance, load_gws, seed, fmt):
@@ -846,16 +866,16 @@ def batch(sources, out, scheduler, workers, fmt, quiet, **options):
 @main.command()
 @click.option("--object", "object_name", metavar="NAME", default=None, help="A built-in object.")
 @click.option("--mesh", type=click.Path(exists=True, dir_okay=False), default=None, help="A mesh file.")
-@click.option("--scale", type=click.FloatRange(min=0.0, min_open=True), default=None,
+@click.option("--scale", type=FiniteFloat(min=0.0, min_open=True), default=None,
               help="Scale factor from the mesh file's coordinates to metres.")
 @click.option("--units", type=click.Choice(UNITS), default=None, help="Unit of the mesh file.")
 @click.option("--target", type=click.Path(exists=True, dir_okay=False), default=None,
               help="The target grasp: a result.json of `optimize` (required unless --replay).")
 @click.option("--grasp", type=click.Choice(GRASPS), default=None,
               help="Which of the target's results, and the quality scored (default: the target's).")
-@click.option("--mu", type=click.FloatRange(min=0.0), default=None,
+@click.option("--mu", type=FiniteFloat(min=0.0), default=None,
               help="Friction coefficient; selects the target's result (default: the target's).")
-@click.option("--contact-tolerance", type=click.FloatRange(min=0.0, min_open=True), default=0.003,
+@click.option("--contact-tolerance", type=FiniteFloat(min=0.0, min_open=True), default=0.003,
               show_default=True, help="Fingertips farther from the mesh (m) are not in contact.")
 @click.option("--log", "log_path", type=click.Path(dir_okay=False, writable=True), default=None,
               help="Write a session log (JSON Lines: a header, then one record per frame).")
@@ -871,7 +891,7 @@ def batch(sources, out, scheduler, workers, fmt, quiet, **options):
               help="Port of the live view (0: any free port).")
 @click.option("--replay", "replay_path", type=click.Path(exists=True, dir_okay=False), default=None,
               help="Replay a session log (--log) instead of reading frames, at its recorded speed.")
-@click.option("--speed", type=click.FloatRange(min=0.0), default=1.0, show_default=True,
+@click.option("--speed", type=FiniteFloat(min=0.0), default=1.0, show_default=True,
               help="Replay speed-up (4: four times faster; 0: as fast as possible).")
 def assist(object_name, mesh, scale, units, target, grasp, mu, contact_tolerance, log_path,
            zmq_address, zmq_pattern, view, host, port, replay_path, speed):
@@ -939,18 +959,18 @@ def study_analyze(trials, out, exclude_outliers, seed, force):
 @click.option("--participants", type=click.IntRange(min=1), default=14, show_default=True)
 @click.option("--trials", type=click.IntRange(min=1), default=5, show_default=True,
               help="Trials per participant, object, grasp, mu and condition.")
-@click.option("--sigma", type=click.FloatRange(min=0.0), default=0.01, show_default=True,
+@click.option("--sigma", type=FiniteFloat(min=0.0), default=0.01, show_default=True,
               help="Placement noise (m, per coordinate).")
-@click.option("--force-sigma", type=click.FloatRange(min=0.0), default=0.1, show_default=True,
+@click.option("--force-sigma", type=FiniteFloat(min=0.0), default=0.1, show_default=True,
               help="Relative force noise.")
 @click.option("--steps", type=click.IntRange(0, 100), default=3, show_default=True,
               help="Correction steps with assistance.")
-@click.option("--compliance", type=click.FloatRange(0.0, 1.0, min_open=True), default=0.7, show_default=True,
+@click.option("--compliance", type=FiniteFloat(0.0, 1.0, min_open=True), default=0.7, show_default=True,
               help="Fraction of each suggested displacement a step carries out.")
 @click.option("--mu", type=MuList(), default="0.3,0.5", show_default=True)
-@click.option("--f-max-power", type=click.FloatRange(min=0.0, min_open=True), default=1.0, show_default=True,
+@click.option("--f-max-power", type=FiniteFloat(min=0.0, min_open=True), default=1.0, show_default=True,
               help="Planning normal force of power grasps (N).")
-@click.option("--f-max-precision", type=click.FloatRange(min=0.0, min_open=True), default=1.0,
+@click.option("--f-max-precision", type=FiniteFloat(min=0.0, min_open=True), default=1.0,
               show_default=True, help="Planning normal force of precision grasps (N).")
 @click.option("--mesh", "meshes", multiple=True, type=click.Path(exists=True, dir_okay=False),
               help="Mesh files instead of the built-in objects (repeatable).")

@@ -20,6 +20,8 @@ from typing import Optional
 
 import numpy as np
 
+from . import safe_json
+
 SCHEMA_VERSION = 2
 SCHEMA_ID = f"urn:grasp-tool:result-{SCHEMA_VERSION}"
 #: Schemas this version reads (it writes only the newest).
@@ -391,7 +393,7 @@ def read_grasps(path, *, grasp: Optional[str] = None, mu: Optional[float] = None
     """
     where = str(path)
     try:
-        data = json.loads(Path(path).read_text(encoding="utf-8"))
+        data = safe_json.loads(Path(path).read_text(encoding="utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise GraspFileError(f"{where}: not valid JSON ({' '.join(str(exc).split())})") from None
     if not isinstance(data, dict):
@@ -504,7 +506,12 @@ def _contacts(where: str, contacts) -> dict:
             raise GraspFileError(f"{where}: contact {bad[0] + 1}: 'normal' expected a unit "
                                  f"vector, got length {length[bad[0]]:.6g}")
         normals = normals / length[:, None]
+    forces = column("force", 3)
+    if forces is not None and forces.ndim == 1 and np.any(forces < 0):
+        bad = int(np.nonzero(forces < 0)[0][0])
+        raise GraspFileError(f"{where}: contact {bad + 1}: 'force' expected a normal force >= 0 (N: a "
+                             f"sensor's pressure), got {forces[bad]:g}")
     index = None  # sample indices: kept when every contact has an integer one
     if all(isinstance(c.get("index"), int) and not isinstance(c.get("index"), bool) for c in contacts):
         index = np.array([c["index"] for c in contacts], dtype=np.int64)
-    return {"points": points, "normals": normals, "forces": column("force", 3), "indices": index}
+    return {"points": points, "normals": normals, "forces": forces, "indices": index}

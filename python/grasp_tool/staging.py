@@ -20,6 +20,8 @@ import tempfile
 import threading
 from pathlib import Path
 
+from . import safe_json
+
 
 class Staging:
     """A temporary folder for the outputs of one run, committed into `out` at the end.
@@ -109,7 +111,7 @@ class Staging:
         """Files an earlier run wrote into `out`, as its result.json lists them (relative paths
         inside `out` only)."""
         try:
-            doc = json.loads((self.out / "result.json").read_text(encoding="utf-8"))
+            doc = safe_json.loads((self.out / "result.json").read_text(encoding="utf-8"))
         except (OSError, ValueError):
             return set()
         if not isinstance(doc, dict) or not str(doc.get("schema", "")).startswith("urn:grasp-tool:result-"):

@@ -19,6 +19,7 @@ from typing import Optional
 import numpy as np
 
 from .results import check_output, write_bytes_atomic
+from . import safe_json
 from .study import TRIAL_COLUMNS, SUMMARY_COLUMNS
 
 __all__ = ["Trial", "TrialError", "read_trials", "summarize", "tukey_outliers", "analyze",
@@ -125,11 +126,23 @@ def trial_from_record(rec: dict, source: str, line: int) -> Trial:
                  source=source, line=line)
 
 
+def _rows(reader, path: Path):
+    """The reader's rows; its errors (a field longer than csv's limit, a NUL byte) name the line."""
+    while True:
+        try:
+            yield next(reader)
+        except StopIteration:
+            return
+        except csv.Error as exc:
+            raise TrialError(f"{path}:{reader.line_num}: not a CSV row ({exc})") from None
+
+
 def _read_csv(path: Path) -> list:
     out = []
     with open(path, newline="", encoding="utf-8") as f:
         reader = csv.reader(f)
-        header = next(reader, None)
+        rows = _rows(reader, path)
+        header = next(rows, None)
         if header is None:
             raise TrialError(f"{path}:1: empty file (expected a header with the columns {', '.join(TRIAL_COLUMNS)})")
         header = [h.strip() for h in header]
@@ -140,7 +153,7 @@ def _read_csv(path: Path) -> list:
         if extra or len(set(header)) != len(header):
             raise TrialError(f"{path}:1: field {(extra or header)[0]!r}: unknown or repeated column "
                              f"(expected exactly {', '.join(TRIAL_COLUMNS)})")
-        for row in reader:
+        for row in rows:
             line = reader.line_num
             if not row or all(not c.strip() for c in row):
                 continue
@@ -157,7 +170,7 @@ def _read_jsonl(path: Path) -> list:
             if not text.strip():
                 continue
             try:
-                rec = json.loads(text)
+                rec = safe_json.loads(text)
             except json.JSONDecodeError as exc:
                 raise TrialError(f"{path}:{line}: not a JSON line ({exc.msg})") from None
             if not isinstance(rec, dict):
@@ -221,10 +234,11 @@ def read_trials(path) -> list:
         if not logs:
             raise TrialError(f"{path}: a folder without session logs (*.jsonl)")
         trials = [trial_from_log(p) for p in logs]
-    elif path.suffix.lower() == ".csv":
-        trials = _read_csv(path)
     else:
-        trials = _read_jsonl(path)
+        try:
+            trials = _read_csv(path) if path.suffix.lower() == ".csv" else _read_jsonl(path)
+        except UnicodeDecodeError as exc:
+            raise TrialError(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
     if not trials:
         raise TrialError(f"{path}: no trials")
     seen = {}
