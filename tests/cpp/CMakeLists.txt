@@ -36,6 +36,8 @@ grasp_tool_add_test(test_builtin_objects test_builtin_objects.cpp)
 # The isolated mesh reader (issue 13)
 grasp_tool_add_test(test_mesh_reader test_mesh_reader.cpp)
 set_tests_properties(test_mesh_reader PROPERTIES TIMEOUT 300)
+# Declared sizes of mesh files and the bounded counts (issue 18)
+grasp_tool_add_test(test_mesh_size_check test_mesh_size_check.cpp)
 
 # Search (issue 5)
 grasp_tool_add_test(test_search test_search.cpp)
