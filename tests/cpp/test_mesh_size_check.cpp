@@ -45,7 +45,7 @@ TEST(MeshSizeCheck, DeclaredSizesBeyondTheFileAreMeshErrorsBeforeAssimp) {
       {"glb_chunk_length_huge.glb", "chunk at byte 12 declares 4294967280 bytes"},
       {"stl_count_2e32.stl", "the header declares 4294967295 triangles"},
       {"off_face_index_out_of_range.off", "OFF face 4 refers to vertex index 77, but the file declares 4"},
-      {"off_truncated.off", "truncated OFF: the header declares 4 vertices, the file has 3"},
+      {"off_truncated.off", "the OFF header declares 4 vertices and 4 faces, more than a file of 40 bytes"},
   };
   for (bool isolate : {false, true})  // in-process too: the checks come before assimp
     for (const auto& [file, want] : cases) {
