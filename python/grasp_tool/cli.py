@@ -22,9 +22,11 @@ EXIT_INTERRUPTED = 130  # 128 + SIGINT, what shells report for Ctrl-C
 PREFIX = "grasp-tool: error:"
 UNITS = ("mm", "cm", "m", "in")
 GRASPS = ("power", "precision")
-# The library's bounds (objects.MAX_SAMPLES, quality.MAX_THREADS / MAX_CONE_EDGES), here so
-# that `--help` loads no compiled module.
-MAX_SAMPLES, MAX_THREADS, MAX_CONE_EDGES = 10_000_000, 1024, 1024
+# The library's bounds (quality.MAX_THREADS / MAX_CONE_EDGES), here so that `--help` loads no
+# compiled module. Samples: a search takes about 3.3 KiB per sample (688 MiB at 200000,
+# docs/reliability.md), so 10^6 (about 3.3 GB) is the most a command accepts; the library's
+# own bound (10^7, objects.MAX_SAMPLES) is that of the sample alone.
+MAX_SAMPLES, MAX_THREADS, MAX_CONE_EDGES = 1_000_000, 1024, 1024
 # Version of the GWS definitions written into the outputs: 2 since the L-infinity set includes
 # each contact's zero force (issue 21; results of --gws Linf written before are wrong).
 GWS_DEFINITION = 2

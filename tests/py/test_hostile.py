@@ -196,6 +196,7 @@ CASES = [
     option("samples 0", ["--samples", "0"], r"'--samples'"),
     option("samples -5", ["--samples", "-5"], r"'--samples'"),
     option("samples 10^12", ["--samples", "1000000000000"], r"'--samples'.*1000000000000"),
+    option("samples 2000000", ["--samples", "2000000"], r"'--samples'.*10<=x<=1000000"),
     option("samples 2^64", ["--samples", str(2 ** 64)], r"'--samples'"),
     option("mu -1", ["--mu", "-1"], r"'--mu'.*-1"),
     option("mu nan", ["--mu", "nan"], r"'--mu'.*nan"),
