@@ -152,7 +152,7 @@ CASES = [
     grasp_file("result_missing_results.json", r"results"),
     grasp_file("result_wrong_shape.json", r"results/0/contacts/0/position"),
     grasp_file("result_nan.json", r"result_nan\.json: contacts: 'position' has a value that is not finite"),
-    grasp_file("result_10000_results.json", r"contact 1 is .* from the mesh surface"),
+    grasp_file("result_1000_results.json", r"contact 1 is .* from the mesh surface"),
     Case("grasp:a directory", ["evaluate", "--object", "screwdriver", "--grasp-file", "{H}"], 2,
          r"is a directory"),
     # Config files
@@ -280,11 +280,13 @@ def runs(tmp_path_factory):
     many = json.loads(result.read_text())
     far = json.loads(result.read_text())["results"][0]
     far["contacts"][0]["position"] = [1.0, 1.0, 1.0]
-    many["results"] = [far] * 10000  # 10000 grasps; the first one picked is 1.7 m off the surface
+    # 1000 grasps (the schema check costs about 1.6 ms of CPU each; 10000 are measured by
+    # bench/bench_limits.py); the first one picked is 1.7 m off the surface.
+    many["results"] = [far] * 1000
     (gen / "result_missing_results.json").write_text(json.dumps(missing))
     (gen / "result_wrong_shape.json").write_text(json.dumps(wrong_shape))
     (gen / "result_nan.json").write_text(nan)
-    (gen / "result_10000_results.json").write_text(json.dumps(many))
+    (gen / "result_1000_results.json").write_text(json.dumps(many))
     ro = base / "read-only"
     ro.mkdir()
     ro.chmod(0o555)
