@@ -191,6 +191,8 @@ SearchResult optimize_grasp(const SearchProblem& problem, const SearchOptions& o
   if (!(options.seed_fraction > 0 && options.seed_fraction < 1))
     fail("seed_fraction", "a value in (0, 1)", options.seed_fraction);
   if (options.starts < 1) fail("starts", "an integer >= 1", options.starts);
+  if (!(options.precision_share >= 0 && options.precision_share < 1))
+    fail("precision_share", "a value in [0, 1)", options.precision_share);
   if (std::isnan(options.certify_seconds) || options.certify_seconds < 0)
     fail("certify_seconds", "a value >= 0 (0: no time limit)", options.certify_seconds);
   if (options.certify) {

@@ -10,6 +10,7 @@
 #include "search_detail.hpp"
 #include "search_directions.hpp"
 #include "search_local.hpp"
+#include "search_precision.hpp"
 #include "search_tasks.hpp"
 
 #include <omp.h>
@@ -29,6 +30,9 @@ constexpr double kSweepShare = 0.3;
 constexpr std::int64_t kEvaluationsPerAnchor = 32;  // anchors swept = budget / this
 constexpr std::int64_t kMinAnchors = 256;
 constexpr int kSeedKeep = 16;       // rows kept per seeding task
+// Precision under L1: each step of the bisection of power searches (search_precision.hpp)
+// gets budget / kPrecisionSteps evaluations (its share: SearchOptions::precision_share).
+constexpr std::int64_t kPrecisionSteps = 16;
 
 /// One seeding task: random feasible grasps, the best kSeedKeep qualifying kept. Grasps whose
 /// bound over the coordinate directions cannot enter the full table are not evaluated.
@@ -79,8 +83,11 @@ SearchResult run_default(const SearchProblem& problem, const SearchOptions& opti
   Shared sh = make_shared_state(problem);
 
   const bool timed_only = options.max_evaluations == 0 && options.max_seconds > 0;
+  // Precision under L1 may spend what a power search spends (its seeding runs power searches).
+  const bool seeded_precision = sh.exact_precision && sh.n >= 3 && options.precision_share > 0;
+  const bool power_budget = sweep_applies(sh) || (seeded_precision && sh.n == 3);
   const std::int64_t budget = options.max_evaluations > 0 ? options.max_evaluations
-                                                         : (sweep_applies(sh) ? 16000 : 4000);
+                                                         : (power_budget ? 16000 : 4000);
   control.budget = budget;
   control.progress_in_time = timed_only;
   const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
@@ -118,6 +125,19 @@ SearchResult run_default(const SearchProblem& problem, const SearchOptions& opti
     absorb(t);
   }
   result.stats.seed_evaluations = used;
+  // Precision under L1: seeds from the force-closure grasps of power searches over prefixes
+  // of the samples sorted by wrench norm (search_precision.hpp).
+  if (seeded_precision && !control.stop) {
+    const std::int64_t share =
+        timed_only ? std::numeric_limits<std::int64_t>::max() / 4
+                   : static_cast<std::int64_t>(options.precision_share * static_cast<double>(budget));
+    const std::int64_t step = timed_only ? 1000 : std::max<std::int64_t>(kSeedTasks, budget / kPrecisionSteps);
+    PrecisionSeeds ps = precision_seeds(problem, options, control, share, step, ggl);
+    used += ps.evaluations;
+    result.stats.force_closure += ps.force_closure;
+    result.stats.pruned += ps.pruned;
+    for (auto& r : ps.rows) ggl.push_back(std::move(r));
+  }
   normalise_ggl(ggl, sh.type, std::max<std::size_t>(ggl_size, static_cast<std::size_t>(options.starts)));
   auto best_value = [&]() {
     return ggl.empty() ? std::numeric_limits<double>::quiet_NaN() : objective_value(ggl.front().quality, sh.type);

@@ -282,7 +282,7 @@ def optimize(obj, *, contacts=3, mu=0.5, grasp="power", strategy="default", seed
              threads=None, constraints=None, gws="L1", progress: Optional[Callable] = None,
              f_max=DEFAULT_F_MAX, cone_edges=DEFAULT_CONE_EDGES, torque_scale=None, external_wrench=None,
              gravity=(0.0, 0.0, -9.81), ggl_size=None, neighbors=12, certify=False,
-             certify_seconds=None, load_gws=None):
+             certify_seconds=None, load_gws=None, precision_share=None):
     """Search the optimal force-closure grasp of ``obj`` over its surface sample.
 
     Parameters
@@ -299,7 +299,7 @@ def optimize(obj, *, contacts=3, mu=0.5, grasp="power", strategy="default", seed
     seed: non-negative int; the same seed gives the same result for any thread count when the
         budget is in evaluations.
     budget: None (the strategy's default: paper runs its fixed schedule, default 16000
-        evaluations for 3-contact power grasps under L1, 4000 otherwise), an int
+        evaluations for 3-contact power and precision grasps under L1, 4000 otherwise), an int
         (evaluations, deterministic), "2s" (seconds, not deterministic), or
         a dict ``{"evaluations": N, "seconds": S}`` (whichever ends first).
     threads: threads for the default strategy (None: all cores).
@@ -325,6 +325,9 @@ def optimize(obj, *, contacts=3, mu=0.5, grasp="power", strategy="default", seed
         support-function bounds): ``result.certificate``. 3 contacts, power, L1 only.
     certify_seconds: None or a time limit (s) of the certificate; when reached it is
         incomplete and ``certificate.upper_bound`` is the bound reached so far.
+    precision_share: precision grasps under L1, default strategy: share of the budget in [0, 1)
+        for the seeding by power searches over the samples sorted by wrench norm (None: 0.6;
+        0: off, the faster but weaker search before issue 17; docs/search.md).
 
     Returns
     -------
@@ -386,7 +389,8 @@ def optimize(obj, *, contacts=3, mu=0.5, grasp="power", strategy="default", seed
                 problem, n, _core.GraspType.Power if t == "power" else _core.GraspType.Precision,
                 max_aperture, min_spacing, boxes, allowed, neighbors, strat, seed, max_evaluations,
                 max_seconds, nthreads, ggl, certify=bool(certify), certify_seconds=cert_seconds,
-                progress=progress)
+                progress=progress,
+                **({} if precision_share is None else {"precision_share": float(precision_share)}))
             results.append(_result(raw, points, normals, options.f_max, m, t, strategy, n, seed,
                                    gws_label, c))
             results[-1].wrench_options = {"cone_edges": options.cone_edges, "f_max": options.f_max,

@@ -39,6 +39,8 @@ set_tests_properties(test_mesh_reader PROPERTIES TIMEOUT 300)
 
 # Search (issue 5)
 grasp_tool_add_test(test_search test_search.cpp)
+# Precision seeding (issue 17)
+grasp_tool_add_test(test_search_precision test_search_precision.cpp)
 
 # Live assistance (issue 12)
 grasp_tool_add_test(test_assist test_assist.cpp)

@@ -13,42 +13,25 @@ namespace {
 
 // Best epsilon over every feasible triple (the oracle) and how many triples reach it.
 double brute_force_best(const gt::SearchProblem& sp) {
-  const gt::GraspProblem& gp = sp.grasp_problem();
   gt::GraspWorkspace ws;
-  const int K = gp.num_samples();
   double best = 0.0;
-  for (int a = 0; a < K; ++a)
-    for (int b = a + 1; b < K; ++b)
-      for (int c = b + 1; c < K; ++c) {
-        const int idx[3] = {a, b, c};
-        if (!sp.grasp_ok(idx)) continue;
-        const gt::GraspQuality q = gt::evaluate_grasp(gp, idx, 3, ws);
-        if (gt::qualifies(q)) best = std::max(best, q.epsilon);
-      }
+  for_each_feasible_triple(sp, [&](const int* idx) {
+    const gt::GraspQuality q = gt::evaluate_grasp(sp.grasp_problem(), idx, 3, ws);
+    if (gt::qualifies(q)) best = std::max(best, q.epsilon);
+  });
   return best;
 }
-
-struct Case {
-  const char* object;
-  int K;
-  double mu;
-  double aperture;  // fraction of the object's diameter, 0: none
-};
 
 }  // namespace
 
 TEST(SearchCertificate, CertifiedOptimumEqualsABruteForceOverEveryTriple) {
-  const Case cases[] = {{"hammer", 60, 0.5, 0}, {"hammer", 50, 0.3, 0}, {"screwdriver", 70, 0.5, 0},
+  const SearchCase cases[] = {{"hammer", 60, 0.5, 0}, {"hammer", 50, 0.3, 0}, {"screwdriver", 70, 0.5, 0},
                         {"tweezers", 60, 0.8, 0}, {"048_hammer", 80, 0.3, 0}, {"048_hammer", 60, 0.5, 0.6},
                         {"044_flat_screwdriver", 70, 0.5, 0}, {"043_phillips_screwdriver", 40, 0.4, 0}};
   int improved = 0;
-  for (const Case& cs : cases) {
-    SCOPED_TRACE(std::string(cs.object) + " K=" + std::to_string(cs.K) + " mu=" + std::to_string(cs.mu));
-    const gt::GraspObject o = search_test_object(cs.object, cs.K);
-    const gt::GraspProblem gp = search_test_problem(o, cs.mu);
-    gt::GraspConstraints con;
-    if (cs.aperture > 0) con.max_aperture = cs.aperture * 2 * o.radius;
-    const gt::SearchProblem sp(gp, 3, gt::GraspType::Power, con);
+  for (const SearchCase& cs : cases) {
+    SCOPED_TRACE(search_case_label(cs));
+    const gt::SearchProblem sp = search_case_problem(cs, gt::GraspType::Power);
     const double oracle = brute_force_best(sp);
     gt::SearchOptions so;
     so.seed = 1;

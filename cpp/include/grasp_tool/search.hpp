@@ -200,8 +200,9 @@ struct SearchOptions {
   SearchStrategy strategy = SearchStrategy::Default;
   std::uint64_t seed = 0;
   /// Evaluation budget (deterministic). 0: paper 100000 (a cap for its random phase; its
-  /// schedule itself is fixed), default 16000 for 3-contact power grasps under L1 (the ones
-  /// with the anchor sweep), 4000 otherwise (docs/search.md).
+  /// schedule itself is fixed), default 16000 for 3-contact grasps under L1 (power: the ones
+  /// with the anchor sweep; precision with precision_share > 0: the ones seeded by power
+  /// searches), 4000 otherwise (docs/search.md).
   std::int64_t max_evaluations = 0;
   /// Wall-time budget in seconds (not deterministic); 0 = none.
   double max_seconds = 0.0;
@@ -220,6 +221,10 @@ struct SearchOptions {
   double seed_fraction = 0.1;
   /// Independent local searches started from the best distinct GGL rows.
   int starts = 8;
+  /// Precision grasps under L1: share of the evaluation budget (0..1) for the seeding by power
+  /// searches over the samples sorted by wrench norm (docs/search.md, "Precision seeding");
+  /// 0 turns it off (the search before issue 17: random seeding and precision moves only).
+  double precision_share = 0.6;
 
   /// After the search, prove its best grasp optimal over the sample (or improve it) by an
   /// exhaustive branch and bound: SearchResult::certificate. Only for 3 contacts, power, L1.
