@@ -122,6 +122,7 @@ def row(entry, obj, kind, mu, a):
         r, wall = run(obj, contacts, grasp, mu, 1000, a.threads, budget=a.long_factor * budget)
         if r.found:
             extra.append(r.best.quality)
+        source = f"best of runs + {a.long_factor}x run" if source == "runs" else source
     if kind == "precision3":  # a long run of the former search (random seeding)
         r, wall = run(obj, contacts, grasp, mu, 1001, a.threads, budget=a.long_factor * 4000,
                       precision_share=0)
@@ -129,7 +130,6 @@ def row(entry, obj, kind, mu, a):
             extra.append(r.best.quality)
         source = ("best of runs + " + (f"{a.long_factor}x default run + " if a.long_precision else "")
                   + f"{a.long_factor}x4000 run of the former search")
-        source = f"best of runs + {a.long_factor}x run" if source == "runs" else source
     every = qs + extra
     out = {"object": entry[0], "kind": kind, "mu": mu, "runs": runs, "source": source,
            "load": os.getloadavg()[0]}
