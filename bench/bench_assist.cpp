@@ -9,7 +9,9 @@
 //   build/cpp/bench/bench_assist [--frames N] [--write docs/benchmarks.md]
 //   build/cpp/bench/bench_assist --sequence [--targets FILE]   (one pass over each row's 200
 //     frames, a line per frame; bench/assist_instructions.py runs it under callgrind for the
-//     instructions per frame; FILE caches the searched targets between runs)
+//     instructions per frame; FILE caches the searched targets between runs; --aggregate:
+//     no per-frame dumps, for one profile of all frames)
+//   --fingers N: only the rows with N fingers
 #include "bench_common.hpp"
 
 #include <grasp_tool/assist.hpp>
@@ -96,7 +98,11 @@ struct Row {
 
 /// One frame alone: under callgrind its costs are zeroed before and dumped after (one dump
 /// per frame; no-ops outside valgrind, and without valgrind's header).
+/// With --aggregate no dumps: one profile of every frame (callgrind_annotate, perf).
+bool g_dump_frames = true;
+
 const AssistFrame& sequence_update(AssistSession& s, const Eigen::Matrix3Xd& p, const Eigen::MatrixXd& F) {
+  if (!g_dump_frames) return s.update(p, F);
   CALLGRIND_ZERO_STATS;
   const AssistFrame& f = s.update(p, F);
   CALLGRIND_DUMP_STATS;
@@ -114,8 +120,11 @@ void sequence(const std::string& name, AssistSession& s, const std::vector<Eigen
     const double c1 = cpu_now();
     int directions = 0;
     for (const FingerSuggestion& sg : f.suggestions) directions += !sg.direction.isZero();
-    std::printf("%s\t%d\t%zu\t%d\t%d\t%d\t%d\t%.1f\n", name.c_str(), n, k, f.contacts, int(f.force_closure),
-                int(f.placement_force_closure), directions, 1e6 * (c1 - c0));
+    double gains = 0.0;  // checked gains summed (a fingerprint of the suggestions)
+    for (const FingerSuggestion& sg : f.suggestions) gains += sg.checked_gain;
+    std::printf("%s\t%d\t%zu\t%d\t%d\t%d\t%d\t%.1f\t%.17g\t%.17g\t%.17g\n", name.c_str(), n, k, f.contacts,
+                int(f.force_closure), int(f.placement_force_closure), directions, 1e6 * (c1 - c0), f.quality,
+                f.placement_quality, gains);
   }
 }
 
@@ -214,6 +223,7 @@ int main(int argc, char** argv) {
   std::string write;
   bool trace = false;
   std::string cache;
+  int only_fingers = 0;  // --fingers N: only the rows with N fingers
   for (int a = 1; a < argc; ++a) {
     const std::string arg = argv[a];
     if (arg == "--frames" && a + 1 < argc) frames = std::max(100, std::atoi(argv[++a]));
@@ -221,8 +231,10 @@ int main(int argc, char** argv) {
     else if (arg == "--quick") frames = 1000;
     else if (arg == "--sequence") trace = true;
     else if (arg == "--targets" && a + 1 < argc) cache = argv[++a];
+    else if (arg == "--aggregate") g_dump_frames = false;
+    else if (arg == "--fingers" && a + 1 < argc) only_fingers = std::atoi(argv[++a]);
     else {
-      std::cerr << "usage: bench_assist [--frames N] [--quick] [--write docs/benchmarks.md] [--sequence [--targets FILE]]\n";
+      std::cerr << "usage: bench_assist [--frames N] [--quick] [--write docs/benchmarks.md] [--sequence [--targets FILE] [--aggregate]] [--fingers N]\n";
       return 2;
     }
   }
@@ -235,14 +247,17 @@ int main(int argc, char** argv) {
   const GraspObject ycb = make_object(std::move(lm.mesh), std::move(lm.report), "043_phillips_screwdriver", oo);
   std::vector<Row> rows;
   if (trace) {
-    std::printf("object\tfingers\tframe\tcontacts\tforce_closure\tplacement_force_closure\tdirections\tcpu_us\n");
+    std::printf("object\tfingers\tframe\tcontacts\tforce_closure\tplacement_force_closure\tdirections\tcpu_us\t"
+                "quality\tplacement_quality\tchecked_gains\n");
     for (int n = 3; n <= 5; ++n) {
+      if (only_fingers && n != only_fingers) continue;
       measure("builtin", builtin, n, 0, true, cache);
       measure("ycb", ycb, n, 0, true, cache);
     }
     return 0;
   }
   for (int n = 3; n <= 5; ++n) {
+    if (only_fingers && n != only_fingers) continue;
     rows.push_back(measure("screwdriver (built-in)", builtin, n, frames));
     rows.push_back(measure("043_phillips_screwdriver.stl", ycb, n, frames));
     const Row& r = rows.back();

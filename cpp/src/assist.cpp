@@ -8,6 +8,7 @@
 
 #include "check.hpp"
 #include "facet_weights.hpp"
+#include "quality_hints.hpp"
 
 #include <Eigen/Geometry>
 
@@ -328,7 +329,11 @@ void AssistSession::score(const Eigen::Ref<const Eigen::MatrixXd>& forces, bool 
       else
         c.normal_forces[q] = forces(0, i);
     }
+    // The placement's contacts with other positive forces: the same force closure, so the
+    // cheap rejection tests could not reject.
+    detail::expect_force_closure(b.ws, kp == k && placement.force_closure);
     evaluate_contacts(c, wrench_options_, b.ws, b.measured_q);
+    detail::expect_force_closure(b.ws, false);
     measured = b.measured_q.quality;
     for (int q = 0; q < kp; ++q)
       if (b.measured_q.slipping[static_cast<std::size_t>(q)]) f.slipping[static_cast<std::size_t>(pushing_[static_cast<std::size_t>(q)])] = 1;
@@ -415,7 +420,9 @@ void AssistSession::suggest_directions(int k) {
       const SurfacePoint sp = index_.nearest(f.points.col(i) + step * dir);
       b.trial.positions.col(c) = sp.point;
       b.trial.normals.col(c) = sp.normal;
+      detail::expect_force_closure(b.ws, true);  // a small move of a force-closure grasp
       evaluate_contacts(b.trial, wrench_options_, b.ws, b.trial_q);
+      detail::expect_force_closure(b.ws, false);
       const double gain = improvement(q, b.trial_q.quality, o.grasp);
       if (gain > 0) {
         s.direction = dir;

@@ -47,8 +47,7 @@ class ExpandingPolytope {
     reset();
     for (int k = 0; k < 7; ++k) vertices_.push_back(simplex.col(k));
     simplex_facets();
-    for (Facet& f : facets_)
-      if (!plane(f)) return false;
+    if (!simplex_planes()) return false;
     return start(support, scale, out);
   }
 
@@ -151,6 +150,37 @@ class ExpandingPolytope {
     }
   }
 
+  /// The planes of the 7 facets of the simplex of vertices 0..6 from one factorisation
+  /// (instead of seven 6 x 6 ones): with rows [v_j^T 1] in A, column k of A^-1 is [r; c]
+  /// with v_j . r + c = delta_jk, so facet k (every vertex but k) is u . x = 1 with
+  /// u = -r / c, and c = the origin's barycentric coordinate on vertex k (> 0: inside).
+  /// Each plane then passes plane()'s residual check.
+  bool simplex_planes() {
+    Eigen::Matrix<double, 7, 7> A;
+    for (int j = 0; j < 7; ++j) {
+      A.row(j).head<6>() = vertices_[static_cast<std::size_t>(j)].transpose();
+      A(j, 6) = 1.0;
+    }
+    const Eigen::Matrix<double, 7, 7> X = Eigen::PartialPivLU<Eigen::Matrix<double, 7, 7>>(A).inverse();
+    for (int k = 0; k < 7; ++k) {
+      const double c = X(6, k);
+      if (!(c > 0)) return false;  // the origin is not strictly inside the simplex
+      Facet& f = facets_[static_cast<std::size_t>(k)];
+      const Vec6 u = -X.col(k).head<6>() / c;
+      const double len = u.norm();
+      if (!std::isfinite(len) || !(len > 0)) return false;
+      double residual = 0.0;
+      for (int j = 0; j < 6; ++j)
+        residual = std::max(residual, std::abs(vertices_[static_cast<std::size_t>(f.v[j])].dot(u) - 1.0));
+      if (!(residual <= 1e-9)) return false;
+      f.u = u;
+      f.a = u / len;
+      f.b = 1.0 / len;
+      f.exact = true;
+    }
+    return true;
+  }
+
   /// Checks that the starting polytope has the origin inside (every vertex off a facet lies
   /// strictly on the origin's side, u.x < 1), then expands it.
   template <class Support>
@@ -170,25 +200,29 @@ class ExpandingPolytope {
   bool expand(Support& support, double scale, Result& out) {
     const double stop_tol = 1e-12 * scale;     // support gap that ends the search
     const double visible_tol = 1e-13 * scale;  // a point this close to a plane does not see it
+    const double resolve_gap = 1e-7 * scale;   // closer to stopping: solve the plane exactly
     out.facets_created = static_cast<int>(facets_.size());
     while (!heap_.empty()) {
       std::pop_heap(heap_.begin(), heap_.end(), HeapOrder{});
       const int fi = heap_.back().second;
       heap_.pop_back();
       if (!facets_[static_cast<std::size_t>(fi)].alive) continue;
-      if (!facets_[static_cast<std::size_t>(fi)].exact) {
-        // Planes of new facets come from their neighbours' (cheap, see pencil()); the facet
-        // that decides gets its plane solved from its vertices, and goes back if that moved
-        // it behind another.
+      Vec6 s;
+      double h = support(facets_[static_cast<std::size_t>(fi)].a, s);
+      if (!facets_[static_cast<std::size_t>(fi)].exact &&
+          h <= facets_[static_cast<std::size_t>(fi)].b + resolve_gap) {
+        // Planes of new facets come from their neighbours' (cheap, see pencil(), accurate
+        // to ~1e-10 relative). Far from stopping that is enough to pick the next point (the
+        // support moves by at most |da| scale); the facet that may decide gets its plane
+        // solved from its vertices, and goes back if that moved it behind another.
         if (!plane(facets_[static_cast<std::size_t>(fi)])) return false;
         if (!heap_.empty() && facets_[static_cast<std::size_t>(fi)].b > heap_.front().first) {
           push_heap(fi);
           continue;
         }
+        h = support(facets_[static_cast<std::size_t>(fi)].a, s);
       }
       const Facet& f = facets_[static_cast<std::size_t>(fi)];
-      Vec6 s;
-      const double h = support(f.a, s);
       if (h <= f.b + stop_tol) {
         out.epsilon = f.b;
         out.direction = f.a;
@@ -264,8 +298,9 @@ class ExpandingPolytope {
 
   /// Links the new facets to each other: two of them share a ridge made of s (vertex vid)
   /// and 4 other vertices; those 4-vertex keys are matched in an open-addressing table.
-  /// A facet's 5 other vertices are sorted once, so each of its 5 keys (one vertex left
-  /// out) comes sorted; table slots of earlier calls count as empty by their generation
+  /// With at most 64 vertices (every grasp of up to 8 contacts x 8 edges) a key is the bit
+  /// set of its 4 vertices; beyond, a facet's 5 other vertices are sorted once, so each of
+  /// its 5 keys (one vertex left out) comes sorted. Table slots of earlier calls count as empty by their generation
   /// (no clearing per call). This is the expanding polytope's hottest loop.
   bool link_new_facets(std::size_t first_new, int vid) {
     const std::size_t keys = 5 * (facets_.size() - first_new);
@@ -277,7 +312,42 @@ class ExpandingPolytope {
       generation_ = 1;
     }
     std::size_t matched = 0;
-    for (std::size_t ni = first_new; ni < facets_.size(); ++ni) {
+    // Up to 64 vertices a ridge's key is the bit set of its 4 vertices besides s: no sort.
+    const bool bits = vertices_.size() <= 64;
+    auto link = [&](std::uint64_t key, std::size_t ni, int slot_in_facet) {
+      const int here = static_cast<int>(ni) * 8 + slot_in_facet;
+      std::size_t h = static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> 32) & (size - 1);
+      while (table_[h].generation == generation_ && table_[h].key != key) h = (h + 1) & (size - 1);
+      Slot& slot = table_[h];
+      if (slot.generation != generation_) {
+        slot.key = key;
+        slot.ref = here;
+        slot.generation = generation_;
+      } else if (slot.ref == -2) {
+        return false;  // a ridge shared by more than two new facets
+      } else {
+        const int other = slot.ref;
+        facets_[static_cast<std::size_t>(other >> 3)].nb[other & 7] = static_cast<int>(ni);
+        facets_[ni].nb[slot_in_facet] = other >> 3;
+        slot.ref = -2;
+        ++matched;
+      }
+      return true;
+    };
+    for (std::size_t ni = first_new; bits && ni < facets_.size(); ++ni) {
+      const Facet& g = facets_[ni];
+      std::uint64_t all = 0;
+      int others = 0;
+      for (int k = 0; k < 6; ++k)
+        if (g.v[k] != vid) {
+          all |= std::uint64_t(1) << g.v[k];
+          ++others;
+        }
+      if (others != 5 || __builtin_popcountll(all) != 5) return false;  // s not a vertex once
+      for (int k = 0; k < 6; ++k)
+        if (g.v[k] != vid && !link(all & ~(std::uint64_t(1) << g.v[k]), ni, k)) return false;
+    }
+    for (std::size_t ni = first_new; !bits && ni < facets_.size(); ++ni) {
       const Facet& g = facets_[ni];
       int ids[5], slots[5], c = 0;
       for (int k = 0; k < 6; ++k)
@@ -298,23 +368,7 @@ class ExpandingPolytope {
         std::uint64_t key = 0;
         for (int e = 0; e < 5; ++e)
           if (e != d) key = (key << 16) | std::uint64_t(ids[e]);
-        const int here = static_cast<int>(ni) * 8 + slots[d];
-        std::size_t h = static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> 32) & (size - 1);
-        while (table_[h].generation == generation_ && table_[h].key != key) h = (h + 1) & (size - 1);
-        Slot& slot = table_[h];
-        if (slot.generation != generation_) {
-          slot.key = key;
-          slot.ref = here;
-          slot.generation = generation_;
-        } else if (slot.ref == -2) {
-          return false;  // a ridge shared by more than two new facets
-        } else {
-          const int other = slot.ref;
-          facets_[static_cast<std::size_t>(other / 8)].nb[other % 8] = static_cast<int>(ni);
-          facets_[ni].nb[slots[d]] = other / 8;
-          slot.ref = -2;
-          ++matched;
-        }
+        if (!link(key, ni, slots[d])) return false;
       }
     }
     return 2 * matched == keys;  // every ridge shared by exactly two new facets

@@ -18,6 +18,7 @@
 
 #include "check.hpp"
 #include "expanding_polytope.hpp"
+#include "quality_hints.hpp"
 #include "min_norm_point.hpp"
 #include "minkowski_precision.hpp"
 #include "thread_count.hpp"
@@ -60,9 +61,12 @@ struct GraspWorkspace::Impl {
   detail::ExpandingPolytope expanding;
   detail::MinkowskiPrecision precision;  // the L-infinity precision measure
   Eigen::VectorXd forces_used;  // evaluate_contacts
+  bool skip_part_tests = false;  // detail::expect_force_closure()
 };
 
 GraspWorkspace::GraspWorkspace() : impl_(new Impl) {}
+
+void detail::expect_force_closure(GraspWorkspace& ws, bool expect) { ws.impl().skip_part_tests = expect; }
 GraspWorkspace::~GraspWorkspace() = default;
 GraspWorkspace::GraspWorkspace(GraspWorkspace&&) noexcept = default;
 GraspWorkspace& GraspWorkspace::operator=(GraspWorkspace&&) noexcept = default;
@@ -114,17 +118,45 @@ int precise_rank(const Eigen::Ref<const WrenchMatrix>& w, double relative_tolera
 /// sigma_min / sigma_max > 1e-6 (far above kRankTolerance) the rank is 6; otherwise the
 /// accurate method decides, so the answer is always the accurate method's.
 int fast_rank(const Eigen::Ref<const WrenchMatrix>& w) {
+  // Fixed-size loops: Eigen's rankUpdate and triangular solve on these shapes take its
+  // general blocked (GEMM) paths, 7% of an assist frame.
   if (w.cols() >= 6) {
-    Eigen::Matrix<double, 6, 6> G;
-    G.setZero();
-    G.selfadjointView<Eigen::Lower>().rankUpdate(w);
-    G = G.selfadjointView<Eigen::Lower>();
-    const double trace = G.trace();
-    Eigen::LLT<Eigen::Matrix<double, 6, 6>> llt(G);
-    if (trace > 0 && llt.info() == Eigen::Success) {
-      Eigen::Matrix<double, 6, 6> Linv = Eigen::Matrix<double, 6, 6>::Identity();
-      llt.matrixL().solveInPlace(Linv);
-      const double lambda_min_bound = 1.0 / Linv.squaredNorm();
+    double G[6][6] = {};  // lower triangle of w w^T
+    for (Eigen::Index j = 0; j < w.cols(); ++j) {
+      const double* x = w.data() + 6 * j;
+      for (int r = 0; r < 6; ++r)
+        for (int c = 0; c <= r; ++c) G[r][c] += x[r] * x[c];
+    }
+    double trace = 0.0;
+    for (int r = 0; r < 6; ++r) trace += G[r][r];
+    // Cholesky G = L L^T (in place, lower), then |L^-1|_F^2 by forward substitution.
+    bool ok = trace > 0;
+    for (int c = 0; c < 6 && ok; ++c) {
+      double d = G[c][c];
+      for (int k = 0; k < c; ++k) d -= G[c][k] * G[c][k];
+      if (!(d > 0)) {
+        ok = false;
+        break;
+      }
+      G[c][c] = std::sqrt(d);
+      for (int r = c + 1; r < 6; ++r) {
+        double v = G[r][c];
+        for (int k = 0; k < c; ++k) v -= G[r][k] * G[c][k];
+        G[r][c] = v / G[c][c];
+      }
+    }
+    if (ok) {
+      double frob = 0.0;  // |L^-1|_F^2, column by column of L^-1 (L x = e_k)
+      for (int k = 0; k < 6; ++k) {
+        double x[6] = {};
+        for (int r = k; r < 6; ++r) {
+          double v = r == k ? 1.0 : 0.0;
+          for (int q = k; q < r; ++q) v -= G[r][q] * x[q];
+          x[r] = v / G[r][r];
+          frob += x[r] * x[r];
+        }
+      }
+      const double lambda_min_bound = 1.0 / frob;
       if (lambda_min_bound > 1e-12 * trace) return 6;
     }
   }
@@ -204,11 +236,11 @@ struct Certificate {
 /// not force closure); FullHull if none does.
 void certify_outside(const WrenchMatrix& prim, int n, int m, bool minkowski, const Wrench& shift,
                      double scale, double boundary_tol, const Eigen::Matrix3Xd& positions,
-                     const WrenchSpaceOptions& o, Certificate& c) {
+                     const WrenchSpaceOptions& o, bool skip_part_tests, Certificate& c) {
   const double margin = kSeparationMargin * scale;
   const double scale2 = scale * scale;
   c.has_simplex = c.has_bipyramid = false;
-  {
+  if (!skip_part_tests) {
     Oracle<3> force{prim.data(), n, m, 0, minkowski, shift.head<3>()};
     detail::MinNormPoint<3> mnp;
     if (mnp.separated(force, force.start(), margin, scale2)) {
@@ -216,7 +248,7 @@ void certify_outside(const WrenchMatrix& prim, int n, int m, bool minkowski, con
       return;
     }
   }
-  {
+  if (!skip_part_tests) {
     Oracle<3> torque{prim.data(), n, m, 3, minkowski, shift.tail<3>()};
     detail::MinNormPoint<3> mnp;
     if (mnp.separated(torque, torque.start(), margin, scale2)) {
@@ -468,9 +500,10 @@ GraspQuality evaluate_primitive(const WrenchSpaceOptions& o, int n, GraspWorkspa
   const double tol_load = o.relative_tolerance * scale_load;
   if (method == EvalMethod::Fast) {
     Certificate c1, c2;
-    certify_outside(prim, n, m, false, Wrench::Zero(), scale1, tol1, w.positions, o, c1);
+    certify_outside(prim, n, m, false, Wrench::Zero(), scale1, tol1, w.positions, o, w.skip_part_tests, c1);
     if (ext)
-      certify_outside(prim, n, m, load_linf, o.external_wrench, scale_load, tol_load, w.positions, o, c2);
+      certify_outside(prim, n, m, load_linf, o.external_wrench, scale_load, tol_load, w.positions, o,
+                      w.skip_part_tests, c2);
     const bool out1 = c1.stage != DecisionStage::FullHull;
     const bool out2 = ext && c2.stage != DecisionStage::FullHull;
     if (out1 && (!ext || out2)) {

@@ -49,6 +49,35 @@ Eigen::Matrix3Xd friction_cone_edges(const Eigen::Vector3d& normal, double mu, i
 
 namespace detail {
 
+namespace {
+
+constexpr int kTabulatedEdges = 64;  // cone edge counts up to this use the table below
+
+/// cos and sin of 2 pi j / m for every m <= kTabulatedEdges, j < m (the values the loop in
+/// append_contact_wrenches would compute: the same expression), so the per-grasp cost has no
+/// libm calls: they were 4% of an assist frame. Built once, thread-safely, without allocating.
+struct EdgeAngles {
+  static constexpr int kEntries = kTabulatedEdges * (kTabulatedEdges + 1) / 2;
+  double cs[kEntries][2];
+  EdgeAngles() {
+    const double two_pi = 2.0 * 3.14159265358979323846;
+    for (int m = 1; m <= kTabulatedEdges; ++m)
+      for (int j = 0; j < m; ++j) {
+        const double theta = two_pi * j / m;
+        cs[offset(m) + j][0] = std::cos(theta);
+        cs[offset(m) + j][1] = std::sin(theta);
+      }
+  }
+  static constexpr int offset(int m) { return m * (m - 1) / 2; }
+};
+
+const EdgeAngles& edge_angles() {
+  static const EdgeAngles table;
+  return table;
+}
+
+}  // namespace
+
 void append_contact_wrenches(const Eigen::Vector3d& p, const Eigen::Vector3d& n, double mu,
                              double force, int m, double rho, const Eigen::Vector3d& c,
                              double* out) {
@@ -56,9 +85,12 @@ void append_contact_wrenches(const Eigen::Vector3d& p, const Eigen::Vector3d& n,
   tangent_basis(n, t1, t2);
   const Eigen::Vector3d r = (p - c) / rho;
   const double two_pi = 2.0 * 3.14159265358979323846;
+  const double(*table)[2] = m <= kTabulatedEdges ? edge_angles().cs + EdgeAngles::offset(m) : nullptr;
   for (int j = 0; j < m; ++j) {
     const double theta = two_pi * j / m;
-    const Eigen::Vector3d f = force * (n + mu * (std::cos(theta) * t1 + std::sin(theta) * t2));
+    const double cj = table ? table[j][0] : std::cos(theta);
+    const double sj = table ? table[j][1] : std::sin(theta);
+    const Eigen::Vector3d f = force * (n + mu * (cj * t1 + sj * t2));
     Eigen::Map<Wrench> w(out + 6 * j);
     w.head<3>() = f;
     w.tail<3>() = r.cross(f);
