@@ -48,7 +48,7 @@ class ExpandingPolytope {
     for (int k = 0; k < 7; ++k) vertices_.push_back(simplex.col(k));
     simplex_facets();
     if (!simplex_planes()) return false;
-    return start(support, scale, out);
+    return start(support, scale, out, false);  // simplex_planes() checked the origin inside
   }
 
   /// Same from a 5-simplex `base` (6 x 6) with the origin in its relative interior and two
@@ -156,17 +156,36 @@ class ExpandingPolytope {
   /// u = -r / c, and c = the origin's barycentric coordinate on vertex k (> 0: inside).
   /// Each plane then passes plane()'s residual check.
   bool simplex_planes() {
-    Eigen::Matrix<double, 7, 7> A;
+    // Gauss-Jordan with partial pivoting on [A | I] (Eigen's inverse() takes its blocked
+    // general path at this size: 5x the work).
+    double M[7][14];
     for (int j = 0; j < 7; ++j) {
-      A.row(j).head<6>() = vertices_[static_cast<std::size_t>(j)].transpose();
-      A(j, 6) = 1.0;
+      for (int i = 0; i < 6; ++i) M[j][i] = vertices_[static_cast<std::size_t>(j)][i];
+      M[j][6] = 1.0;
+      for (int i = 0; i < 7; ++i) M[j][7 + i] = i == j ? 1.0 : 0.0;
     }
-    const Eigen::Matrix<double, 7, 7> X = Eigen::PartialPivLU<Eigen::Matrix<double, 7, 7>>(A).inverse();
-    for (int k = 0; k < 7; ++k) {
-      const double c = X(6, k);
+    for (int col = 0; col < 7; ++col) {
+      int piv = col;
+      for (int r = col + 1; r < 7; ++r)
+        if (std::abs(M[r][col]) > std::abs(M[piv][col])) piv = r;
+      if (!(std::abs(M[piv][col]) > 0)) return false;  // singular: a flat simplex
+      if (piv != col)
+        for (int i = 0; i < 14; ++i) std::swap(M[piv][i], M[col][i]);
+      const double inv = 1.0 / M[col][col];
+      for (int i = col; i < 14; ++i) M[col][i] *= inv;
+      for (int r = 0; r < 7; ++r) {
+        if (r == col) continue;
+        const double f = M[r][col];
+        if (f != 0.0)
+          for (int i = col; i < 14; ++i) M[r][i] -= f * M[col][i];
+      }
+    }
+    for (int k = 0; k < 7; ++k) {  // column k of A^-1 is M[.][7 + k]
+      const double c = M[6][7 + k];
       if (!(c > 0)) return false;  // the origin is not strictly inside the simplex
       Facet& f = facets_[static_cast<std::size_t>(k)];
-      const Vec6 u = -X.col(k).head<6>() / c;
+      Vec6 u;
+      for (int i = 0; i < 6; ++i) u[i] = -M[i][7 + k] / c;
       const double len = u.norm();
       if (!std::isfinite(len) || !(len > 0)) return false;
       double residual = 0.0;
@@ -174,21 +193,21 @@ class ExpandingPolytope {
         residual = std::max(residual, std::abs(vertices_[static_cast<std::size_t>(f.v[j])].dot(u) - 1.0));
       if (!(residual <= 1e-9)) return false;
       f.u = u;
-      f.a = u / len;
       f.b = 1.0 / len;
+      f.a = u * f.b;
       f.exact = true;
     }
     return true;
   }
 
-  /// Checks that the starting polytope has the origin inside (every vertex off a facet lies
+  /// Checks (unless the caller has: `check` false) that the starting polytope has the origin inside (every vertex off a facet lies
   /// strictly on the origin's side, u.x < 1), then expands it.
   template <class Support>
-  bool start(Support& support, double scale, Result& out) {
+  bool start(Support& support, double scale, Result& out, bool check = true) {
     for (std::size_t fi = 0; fi < facets_.size(); ++fi) {
       const Facet& f = facets_[fi];
       if (!f.alive) continue;
-      for (std::size_t k = 0; k < vertices_.size(); ++k)
+      for (std::size_t k = 0; check && k < vertices_.size(); ++k)
         if (std::find(f.v, f.v + 6, static_cast<int>(k)) == f.v + 6 && !(f.u.dot(vertices_[k]) < 1.0))
           return false;
       push_heap(static_cast<int>(fi));
@@ -340,10 +359,12 @@ class ExpandingPolytope {
       int others = 0;
       for (int k = 0; k < 6; ++k)
         if (g.v[k] != vid) {
-          all |= std::uint64_t(1) << g.v[k];
+          const std::uint64_t bit = std::uint64_t(1) << g.v[k];
+          if (all & bit) return false;  // a vertex twice
+          all |= bit;
           ++others;
         }
-      if (others != 5 || __builtin_popcountll(all) != 5) return false;  // s not a vertex once
+      if (others != 5) return false;  // s is not a vertex of this facet
       for (int k = 0; k < 6; ++k)
         if (g.v[k] != vid && !link(all & ~(std::uint64_t(1) << g.v[k]), ni, k)) return false;
     }
@@ -389,8 +410,8 @@ class ExpandingPolytope {
     const double len = u.norm();
     if (!(residual <= 1e-10) || !std::isfinite(len) || !(len > 0)) return false;
     nf.u = u;
-    nf.a = u / len;
     nf.b = 1.0 / len;
+    nf.a = u * nf.b;  // (a multiplication: 6 divisions per created facet cost more than the rest)
     nf.exact = false;
     return true;
   }
@@ -405,8 +426,8 @@ class ExpandingPolytope {
     // Residual check: a near-singular M (a flat facet) gives an unreliable plane.
     if ((M * u - Vec6::Ones()).cwiseAbs().maxCoeff() > 1e-9) return false;
     f.u = u;
-    f.a = u / len;
     f.b = 1.0 / len;
+    f.a = u * f.b;
     f.exact = true;
     return true;
   }

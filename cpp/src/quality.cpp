@@ -62,11 +62,16 @@ struct GraspWorkspace::Impl {
   detail::MinkowskiPrecision precision;  // the L-infinity precision measure
   Eigen::VectorXd forces_used;  // evaluate_contacts
   bool skip_part_tests = false;  // detail::expect_force_closure()
+  // detail::start_simplex_hint(): the columns of the simplex found around the origin.
+  detail::SimplexHint simplex_hint = detail::SimplexHint::None;
+  bool simplex_known = false;
+  int simplex_columns[7] = {0, 0, 0, 0, 0, 0, 0};
 };
 
 GraspWorkspace::GraspWorkspace() : impl_(new Impl) {}
 
 void detail::expect_force_closure(GraspWorkspace& ws, bool expect) { ws.impl().skip_part_tests = expect; }
+void detail::start_simplex_hint(GraspWorkspace& ws, SimplexHint hint) { ws.impl().simplex_hint = hint; }
 GraspWorkspace::~GraspWorkspace() = default;
 GraspWorkspace::GraspWorkspace(GraspWorkspace&&) noexcept = default;
 GraspWorkspace& GraspWorkspace::operator=(GraspWorkspace&&) noexcept = default;
@@ -470,6 +475,48 @@ void linf_points(const WrenchMatrix& prim, int n, int m, GraspWorkspace::Impl& w
   }
 }
 
+/// Stores which columns of prim the 6-D test's simplex is made of (start_simplex_hint).
+void remember_simplex(const WrenchMatrix& prim, const Certificate& c, GraspWorkspace::Impl& w) {
+  w.simplex_known = false;
+  if (!c.has_simplex) return;
+  const int cols = static_cast<int>(prim.cols());
+  for (int k = 0; k < 7; ++k) {
+    const double* v = c.simplex.data() + 6 * k;
+    int j = 0;
+    for (; j < cols; ++j) {
+      const double* p = prim.data() + 6 * j;
+      if (p[0] == v[0] && p[1] == v[1] && p[2] == v[2] && p[3] == v[3] && p[4] == v[4] && p[5] == v[5]) break;
+    }
+    if (j == cols) return;  // not a column (cannot happen: the oracle returns columns)
+    w.simplex_columns[k] = j;
+  }
+  w.simplex_known = true;
+}
+
+/// Condition 1 and epsilon (L1, no external wrench) by the expanding polytope started from
+/// the remembered columns' simplex, when it still has the origin strictly inside (checked
+/// by its planes). Any such simplex is a valid start, so the answer is the one the usual
+/// path gives; false (nothing decided) when the simplex no longer fits.
+bool start_from_known_simplex(const WrenchMatrix& prim, int n, int m, double scale1, double tol1,
+                              GraspWorkspace::Impl& w, GraspQuality& q) {
+  Eigen::Matrix<double, 6, 7> simplex;
+  for (int k = 0; k < 7; ++k) {
+    if (w.simplex_columns[k] >= prim.cols()) return false;
+    simplex.col(k) = prim.col(w.simplex_columns[k]);
+  }
+  Oracle<6> oracle{prim.data(), n, m, 0, false, Wrench::Zero()};
+  auto support = [&oracle](const Wrench& a, Wrench& s) { return -oracle(-a, s); };
+  detail::ExpandingPolytope::Result r;
+  if (!w.expanding.run(simplex, support, scale1, r)) return false;
+  q.stage = DecisionStage::NearestFacet;
+  q.force_closure = r.epsilon > tol1;
+  if (q.force_closure) {
+    q.epsilon = r.epsilon;
+    q.weakest_direction = r.direction;
+  }
+  return true;
+}
+
 /// Evaluates the grasp whose primitive wrenches (6 x n m) are in w.primitive.
 GraspQuality evaluate_primitive(const WrenchSpaceOptions& o, int n, GraspWorkspace::Impl& w,
                                 FastPathStats& stats, EvalMethod method) {
@@ -498,9 +545,17 @@ GraspQuality evaluate_primitive(const WrenchSpaceOptions& o, int n, GraspWorkspa
   const double tol1 = o.relative_tolerance * scale1;
   const double scale_load = load_linf ? scale_inf : scale1;
   const double tol_load = o.relative_tolerance * scale_load;
+  const bool hint = method == EvalMethod::Fast && w.simplex_hint == detail::SimplexHint::Reuse &&
+                    w.simplex_known && !linf && !ext && !o.compute_volume;
+  if (hint && start_from_known_simplex(prim, n, m, scale1, tol1, w, q)) {
+    ++stats.nearest_facet;
+    if (q.force_closure) ++stats.force_closure;
+    return q;
+  }
   if (method == EvalMethod::Fast) {
     Certificate c1, c2;
     certify_outside(prim, n, m, false, Wrench::Zero(), scale1, tol1, w.positions, o, w.skip_part_tests, c1);
+    if (w.simplex_hint == detail::SimplexHint::Remember) remember_simplex(prim, c1, w);
     if (ext)
       certify_outside(prim, n, m, load_linf, o.external_wrench, scale_load, tol_load, w.positions, o,
                       w.skip_part_tests, c2);

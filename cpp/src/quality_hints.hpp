@@ -12,4 +12,19 @@ namespace grasp_tool::detail {
 /// then reports DecisionStage::ExactTest instead of ForceTest or TorqueTest.
 void expect_force_closure(GraspWorkspace& ws, bool expect);
 
+enum class SimplexHint {
+  None,
+  Remember,  ///< remember the columns of the simplex the 6-D test ends with
+  Reuse,     ///< start from the remembered columns' simplex when it still fits
+};
+
+/// Reuse: an evaluation with `ws` (L1, no external wrench, no volume) first tries to start
+/// the expanding polytope from the simplex made of the same primitive-wrench columns as the
+/// last evaluation under Remember found: for grasps that differ little from that one (one
+/// contact moved a little, or the same contacts with other forces), whose simplex then
+/// still has the origin inside, which saves the 6-D test. Any simplex of the grasp's
+/// wrenches around the origin is a valid start, so the answers are the same; when the
+/// simplex no longer has the origin strictly inside, the evaluation goes the usual way.
+void start_simplex_hint(GraspWorkspace& ws, SimplexHint hint);
+
 }  // namespace grasp_tool::detail
