@@ -21,12 +21,23 @@ kinds=("$@")
 ((${#kinds[@]})) || kinds=(asan tsan)
 
 cxx=$(command -v clang++) || { log "clang++ not found (scripts/setup.sh --tests installs clang)"; exit 1; }
-# Debian's clang++ is a link to /usr/lib/llvm-N/bin/clang++; its libomp-N-dev puts Archer there.
-archer=$(readlink -f "$(dirname "$(readlink -f "$cxx")")/../lib/libarcher.so")
-if [[ ! -f $archer ]]; then
-  log "no libarcher.so beside $(readlink -f "$cxx") (scripts/setup.sh --tests installs libomp-dev)"
-  exit 1
-fi
+# Archer, LLVM OpenMP's TSan tool: Debian's clang++ is a link to /usr/lib/llvm-N/bin/clang++ and
+# its libomp-N-dev puts libarcher.so in /usr/lib/llvm-N/lib (Debian 12: N = 14, 13: N = 19).
+# Beside clang first; else in the files of any installed libomp-*-dev of clang's major version
+# (a layout that moved it); else none, and the TSan step fails with that reason (without
+# Archer, TSan reports false races in every OpenMP loop).
+find_archer() {
+  local dir major f
+  dir=$(dirname "$(readlink -f "$cxx")")/../lib
+  [[ -f $dir/libarcher.so ]] && { readlink -f "$dir/libarcher.so"; return; }
+  major=$("$cxx" -dumpversion 2>/dev/null | cut -d. -f1)
+  for f in /usr/lib/llvm-"$major"/lib/libarcher.so \
+           $(dpkg-query -L "libomp-$major-dev" 2>/dev/null | grep '/libarcher\.so$'); do
+    [[ -f $f ]] && { readlink -f "$f"; return; }
+  done
+  return 1
+}
+archer=$(find_archer) || archer=""
 
 # The tests that run threads (gtest filters; the rest of each binary is single-threaded, and
 # contact regions are sequential beside the search they start from).
@@ -58,6 +69,11 @@ for kind in "${kinds[@]}"; do
         ctest --test-dir build/asan -E '^package_' --output-on-failure -j2 --timeout 900 || status=1
       ;;
     tsan)
+      if [[ -z $archer ]]; then
+        log "FAILED: no libarcher.so for $(readlink -f "$cxx") (looked beside it, in /usr/lib/llvm-N/lib and in libomp-N-dev's files; scripts/setup.sh --tests installs libomp-dev)"
+        status=1
+        continue
+      fi
       log "ThreadSanitizer (OpenMP through $archer): building build/tsan"
       configure build/tsan "-fsanitize=thread" || { status=1; continue; }
       targets=()
