@@ -92,32 +92,58 @@ double objective_value(const GraspQuality& q, GraspType type) {
 namespace detail {
 
 namespace {
-std::vector<int> sorted_copy(const std::vector<int>& v) {
-  std::vector<int> s = v;
-  std::sort(s.begin(), s.end());
-  return s;
+// The contact sets of two rows compared as their sorted index lists (lexicographically, a
+// prefix first), without allocating for the search's 2..6 contacts: the GGL is normalised
+// after every task, and sorted copies there were heap allocations per row.
+int compare_sets(const std::vector<int>& a, const std::vector<int>& b) {
+  constexpr std::size_t kMax = 6;
+  if (a.size() <= kMax && b.size() <= kMax) {
+    int x[kMax], y[kMax];
+    std::copy(a.begin(), a.end(), x);
+    std::copy(b.begin(), b.end(), y);
+    std::sort(x, x + a.size());
+    std::sort(y, y + b.size());
+    if (std::lexicographical_compare(x, x + a.size(), y, y + b.size())) return -1;
+    return std::lexicographical_compare(y, y + b.size(), x, x + a.size()) ? 1 : 0;
+  }
+  std::vector<int> sa = a, sb = b;
+  std::sort(sa.begin(), sa.end());
+  std::sort(sb.begin(), sb.end());
+  return sa < sb ? -1 : (sb < sa ? 1 : 0);
 }
 }  // namespace
 
-bool ggl_before(const GraspRecord& a, const GraspRecord& b, GraspType type) {
-  const double sa = score_of(a.quality, type), sb = score_of(b.quality, type);
-  if (sa != sb) return sa > sb;
-  return sorted_copy(a.indices) < sorted_copy(b.indices);
+bool same_contact_set(const std::vector<int>& a, const std::vector<int>& b) {
+  return compare_sets(a, b) == 0;
 }
 
-void normalise_ggl(std::vector<GraspRecord>& rows, GraspType type, std::size_t size) {
+bool ggl_before(const GraspQuality& qa, const std::vector<int>& a, const GraspQuality& qb,
+                const std::vector<int>& b, GraspType type) {
+  const double sa = score_of(qa, type), sb = score_of(qb, type);
+  if (sa != sb) return sa > sb;
+  return compare_sets(a, b) < 0;
+}
+
+bool ggl_before(const GraspRecord& a, const GraspRecord& b, GraspType type) {
+  return ggl_before(a.quality, a.indices, b.quality, b.indices, type);
+}
+
+void normalise_ggl(std::vector<GraspRecord>& rows, GraspType type, std::size_t size, GraspRecord* spare) {
   std::sort(rows.begin(), rows.end(),
             [type](const GraspRecord& a, const GraspRecord& b) { return ggl_before(a, b, type); });
-  std::vector<GraspRecord> out;
-  std::vector<std::vector<int>> keys;
-  for (auto& r : rows) {
-    if (out.size() >= size) break;
-    std::vector<int> key = sorted_copy(r.indices);
-    if (!keys.empty() && std::find(keys.begin(), keys.end(), key) != keys.end()) continue;
-    keys.push_back(std::move(key));
-    out.push_back(std::move(r));
+  // In place: rows[0..kept) are the first rows of distinct contact sets, in order.
+  std::size_t kept = 0;
+  for (std::size_t r = 0; r < rows.size() && kept < size; ++r) {
+    bool seen = false;
+    for (std::size_t l = 0; l < kept && !seen; ++l) seen = same_contact_set(rows[l].indices, rows[r].indices);
+    if (seen) continue;
+    if (r != kept) std::swap(rows[kept], rows[r]);
+    ++kept;
   }
-  rows = std::move(out);
+  if (spare)  // a dropped row's index buffer, for the caller's next row
+    for (std::size_t r = kept; r < rows.size(); ++r)
+      if (rows[r].indices.capacity() > spare->indices.capacity()) std::swap(*spare, rows[r]);
+  rows.erase(rows.begin() + static_cast<std::ptrdiff_t>(kept), rows.end());
 }
 
 bool random_grasp(const SearchProblem& problem, Rng& rng, int* out) {

@@ -29,6 +29,7 @@ struct CertificateWorkspace {
   std::vector<Candidate> heap;
   std::vector<int> cand;
   std::vector<Wrench> moments;
+  Eigen::VectorXd gilbert_dots;  // separating_direction() scratch
   std::int64_t evaluations = 0, listed = 0;
 };
 
@@ -128,7 +129,7 @@ bool run_anchor(const Shared& sh, int a, CertificateWorkspace& cw, Incumbent& in
     int slot = -1;
     if (g.force_closure) {
       slot = tab.add_direction(sh, g.weakest_direction);
-    } else if (separating_direction(cw.ws.wrenches(), u)) {
+    } else if (separating_direction(cw.ws.wrenches(), u, cw.gilbert_dots)) {
       slot = tab.add_direction(sh, u);
     }
     if (slot >= 0) tab.fixed[static_cast<std::size_t>(slot)] = tab.column(slot, K)[a];

@@ -42,6 +42,12 @@ void seed_task(const Shared& sh, RunControl& control, std::uint64_t seed, int ta
   Rng rng(seed, kSeeding, static_cast<std::uint64_t>(task));
   const int n = sh.n;
   std::vector<int> g(static_cast<std::size_t>(n));
+  // The table's rows are allocated here, once (kSeedKeep + 1 index buffers), so that filling
+  // it costs no allocation per evaluation either.
+  GraspRecord spare;
+  out.optima.reserve(kSeedKeep + 1);
+  std::vector<std::vector<int>> buffers(kSeedKeep + 1);
+  for (auto& b : buffers) b.reserve(static_cast<std::size_t>(n));
   const std::int64_t max_draws = 20 * budget + 100;
   int failed = 0;
   for (std::int64_t d = 0; d < max_draws && out.evaluations < budget; ++d) {
@@ -70,10 +76,18 @@ void seed_task(const Shared& sh, RunControl& control, std::uint64_t seed, int ta
     control.evaluations.fetch_add(1, std::memory_order_relaxed);
     if (!qualifies(q)) continue;
     ++out.force_closure;
-    GraspRecord r{g, q};
-    if (full && !ggl_before(r, out.optima.back(), sh.type)) continue;
-    out.optima.push_back(std::move(r));
-    normalise_ggl(out.optima, sh.type, kSeedKeep);
+    // The row is built in `spare`, whose index buffer comes back from the row normalise_ggl
+    // drops: a full table takes new rows without allocating.
+    if (spare.indices.capacity() < g.size() && !buffers.empty()) {
+      spare.indices.swap(buffers.back());
+      buffers.pop_back();
+    }
+    spare.indices.assign(g.begin(), g.end());
+    spare.quality = q;
+    if (full && !ggl_before(spare, out.optima.back(), sh.type)) continue;
+    out.optima.push_back(std::move(spare));
+    spare = GraspRecord{};
+    normalise_ggl(out.optima, sh.type, kSeedKeep, &spare);
   }
 }
 

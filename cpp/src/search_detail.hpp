@@ -77,8 +77,16 @@ inline double score_of(const GraspQuality& q, GraspType type) {
 
 /// GGL order: better score first; ties by the sorted index tuples (deterministic).
 bool ggl_before(const GraspRecord& a, const GraspRecord& b, GraspType type);
-/// Sorts, removes rows with the same contact set, truncates to `size` (> 0).
-void normalise_ggl(std::vector<GraspRecord>& rows, GraspType type, std::size_t size);
+/// The same for a row given as its quality and indices (no GraspRecord to build).
+bool ggl_before(const GraspQuality& qa, const std::vector<int>& a, const GraspQuality& qb,
+                const std::vector<int>& b, GraspType type);
+/// Sorts, removes rows with the same contact set, truncates to `size` (> 0), allocating
+/// nothing; with `spare`, a dropped row with a larger index buffer is swapped into it (so a
+/// caller that builds its next row in *spare reuses the buffers).
+void normalise_ggl(std::vector<GraspRecord>& rows, GraspType type, std::size_t size,
+                   GraspRecord* spare = nullptr);
+/// True when the two index lists hold the same contact set (in any order).
+bool same_contact_set(const std::vector<int>& a, const std::vector<int>& b);
 
 /// Draws a grasp of distinct allowed samples respecting the constraints into out[0..n).
 /// Returns false when none was found in a bounded number of tries (over-constrained).

@@ -89,14 +89,15 @@ Key exact_key(const Shared& sh, const GraspQuality& q, const int* idx) {
   return k;
 }
 
-bool separating_direction(const Eigen::Ref<const WrenchMatrix>& W, Wrench& u) {
+bool separating_direction(const Eigen::Ref<const WrenchMatrix>& W, Wrench& u, Eigen::VectorXd& dots) {
   const Eigen::Index N = W.cols();
   if (N == 0) return false;
   Wrench x = W.col(0);
   const double scale = W.colwise().norm().maxCoeff();
   for (int it = 0; it < 200; ++it) {
     Eigen::Index j = 0;
-    (W.transpose() * x).minCoeff(&j);
+    dots.noalias() = W.transpose() * x;
+    dots.minCoeff(&j);
     const Wrench d = W.col(j) - x;
     const double gap = -x.dot(d);  // x.x - w_j.x >= |x| * (|x| - dist) / ...
     if (gap <= 1e-12 * scale * scale) break;

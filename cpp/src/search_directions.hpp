@@ -67,8 +67,15 @@ Key exact_key(const Shared& sh, const GraspQuality& q, const int* idx);
 /// A direction u with small (ideally negative) support h_W(u) for a wrench set W (6 x N)
 /// that is not force closure: u = -x / |x| for x the point of conv(W) nearest the origin,
 /// by Gilbert's algorithm (a few hundred cheap steps; any u gives a valid bound, a good one
-/// cuts more). Returns false when x is (numerically) the origin.
-bool separating_direction(const Eigen::Ref<const WrenchMatrix>& W, Wrench& u);
+/// cuts more). Returns false when x is (numerically) the origin. `dots` is scratch (N
+/// entries, W^T x), reused between calls: the search calls this for every evaluated grasp
+/// that is not force closure, and a temporary there was a heap allocation per Gilbert step.
+bool separating_direction(const Eigen::Ref<const WrenchMatrix>& W, Wrench& u, Eigen::VectorXd& dots);
+/// The same with its own scratch (allocates).
+inline bool separating_direction(const Eigen::Ref<const WrenchMatrix>& W, Wrench& u) {
+  Eigen::VectorXd dots;
+  return separating_direction(W, u, dots);
+}
 
 /// Support of sample k along v and along -v (one pass over its cone edges).
 void support_pm(const Shared& sh, int k, const Wrench& v, double& plus, double& minus);

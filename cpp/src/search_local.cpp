@@ -117,7 +117,7 @@ void LocalSearch::learn(const GraspQuality& q, OnSlot&& on_slot) {
   if (sh_.type != GraspType::Power) return;
   if (!q.force_closure) {
     Wrench u;
-    if (separating_direction(lw_.ws.wrenches(), u)) {
+    if (separating_direction(lw_.ws.wrenches(), u, lw_.gilbert_dots)) {
       const int slot = lw_.add_direction(sh_, u);
       if (slot >= 0) on_slot(slot);
     }
@@ -402,24 +402,29 @@ void LocalSearch::keep_optimum() {
     best_key_ = cur_key_;
   }
   if (!qualifies(cur_q_)) return;
-  for (const auto& r : out_.optima) {
-    std::vector<int> a = r.indices, b = cur_;
-    std::sort(a.begin(), a.end());
-    std::sort(b.begin(), b.end());
-    if (a == b) return;
+  for (const auto& r : out_.optima)
+    if (same_contact_set(r.indices, cur_)) return;
+  auto before = [this](const GraspRecord& x, const GraspRecord& y) { return ggl_before(x, y, sh_.type); };
+  // The rows are distinct contact sets, so the order is total and the best kKeptOptima are
+  // one list: a full list's last row is overwritten (no allocation) or the new one is last.
+  if (out_.optima.size() < static_cast<std::size_t>(kKeptOptima)) {
+    out_.optima.reserve(static_cast<std::size_t>(kKeptOptima));  // once: no regrowth
+    out_.optima.push_back({cur_, cur_q_});
+  } else {
+    GraspRecord& last = out_.optima.back();
+    if (!ggl_before(cur_q_, cur_, last.quality, last.indices, sh_.type)) return;
+    last.indices = cur_;
+    last.quality = cur_q_;
   }
-  out_.optima.push_back({cur_, cur_q_});
-  std::sort(out_.optima.begin(), out_.optima.end(), [this](const GraspRecord& x, const GraspRecord& y) {
-    return ggl_before(x, y, sh_.type);
-  });
-  if (out_.optima.size() > kKeptOptima) out_.optima.resize(kKeptOptima);
+  std::sort(out_.optima.begin(), out_.optima.end(), before);
 }
 
 bool LocalSearch::perturb() {
   const int n = sh_.n;
   const std::vector<int>& allowed = p_.allowed_samples();
+  std::vector<int>& g = lw_.kick;  // reused: a kick precedes every evaluation of a perturbation
   for (int attempt = 0; attempt < 32; ++attempt) {
-    std::vector<int> g = best_;
+    g = best_;
     const int moves = (n > 2 && rng_.uniform() < 0.5) ? 2 : 1;
     const int first = rng_.below(n);
     for (int t = 0; t < moves; ++t) {

@@ -34,6 +34,7 @@ struct LocalWorkspace : DirectionTable, PairBuffers {
   GraspWorkspace ws;
   std::vector<Candidate> heap;
   std::vector<int> grasp;
+  std::vector<int> kick;  // perturb()'s candidate grasp
   std::vector<int> order;
   std::vector<int> list_a, list_b;
   WrenchMatrix hull_points;
@@ -50,6 +51,7 @@ struct LocalWorkspace : DirectionTable, PairBuffers {
   double extra_fixed[kExtra];
   std::vector<double> extra_support;  // K x kExtra
   WrenchMatrix fixed_wrenches;
+  Eigen::VectorXd gilbert_dots;  // separating_direction() scratch
 
   void reset(const Shared& sh) {
     DirectionTable::reset(sh);

@@ -124,32 +124,50 @@ TEST(Allocations, BatchEvaluationIntoReusedResults) {
   }
 }
 
-// DISABLED: fails today (issue 18 finding, left to the search's owners): measured with
-// GCC -O3, L1, 1 thread: 25632 allocations for 1787 evaluations, 54210 for 6089, i.e. about
-// 6.6 allocations per extra evaluation. Run with --gtest_also_run_disabled_tests.
-TEST(Allocations, DISABLED_SearchDoesNotAllocatePerEvaluation) {
-  // A search allocates its problem-sized buffers and its result; what it must not do is
-  // allocate per evaluation: the count may not grow with the budget.
-  GRASP_TOOL_SKIP_WITHOUT_MALLOC_COUNTER();
-  for (GwsType gws : {GwsType::L1, GwsType::LInfinity}) {
-    const GraspProblem gp(hammer().samples.points, hammer().samples.normals, 0.5, options(gws));
-    const SearchProblem sp(gp, 3, GraspType::Power);
-    long count[2] = {0, 0};
-    std::int64_t evaluations[2] = {0, 0};
-    for (int b = 0; b < 2; ++b) {
-      const SearchOptions so = one_thread(b ? 8000 : 2000, 3);
-      optimize_grasp(sp, so);  // warm-up of any lazily built state
-      SearchResult r;
-      count[b] = allocations_of([&] { r = optimize_grasp(sp, so); });
-      evaluations[b] = r.stats.evaluations;
-    }
-    std::printf("[ alloc    ] optimize_grasp (%s, 1 thread): %ld allocations for %lld evaluations, "
-                "%ld for %lld\n", gws == GwsType::L1 ? "L1" : "L-infinity", count[0],
-                static_cast<long long>(evaluations[0]), count[1], static_cast<long long>(evaluations[1]));
-    EXPECT_GT(evaluations[1], 2 * evaluations[0]);
-    // At most one allocation per 100 extra evaluations (a growing result list, say).
-    EXPECT_LE(count[1] - count[0], (evaluations[1] - evaluations[0]) / 100);
+namespace {
+
+// A search allocates its problem-sized buffers and its result; what it must not do is
+// allocate per evaluation: the count may not grow with the budget.
+void expect_no_allocation_per_evaluation(GwsType gws) {
+  const GraspProblem gp(hammer().samples.points, hammer().samples.normals, 0.5, options(gws));
+  const SearchProblem sp(gp, 3, GraspType::Power);
+  long count[2] = {0, 0};
+  std::int64_t evaluations[2] = {0, 0};
+  for (int b = 0; b < 2; ++b) {
+    const SearchOptions so = one_thread(b ? 8000 : 2000, 3);
+    optimize_grasp(sp, so);  // warm-up of any lazily built state
+    SearchResult r;
+    count[b] = allocations_of([&] { r = optimize_grasp(sp, so); });
+    evaluations[b] = r.stats.evaluations;
   }
+  std::printf("[ alloc    ] optimize_grasp (%s, 1 thread): %ld allocations for %lld evaluations, "
+              "%ld for %lld\n", gws == GwsType::L1 ? "L1" : "L-infinity", count[0],
+              static_cast<long long>(evaluations[0]), count[1], static_cast<long long>(evaluations[1]));
+  EXPECT_GT(evaluations[1], 2 * evaluations[0]);
+  // At most one allocation per 100 extra evaluations (a growing result list, say).
+  EXPECT_LE(count[1] - count[0], (evaluations[1] - evaluations[0]) / 100);
+}
+
+}  // namespace
+
+// Issue 18: GCC -O3, 1 thread, before the fix 25632 allocations for 1787 evaluations and
+// 54210 for 6089 (about 6.6 per extra evaluation: a temporary per step of Gilbert's
+// algorithm for every grasp that is not force closure, sorted copies of index lists in the
+// GGL upkeep, a vector per kick); after it 2188 and 2209 (docs/reliability.md).
+TEST(Allocations, SearchDoesNotAllocatePerEvaluation) {
+  GRASP_TOOL_SKIP_WITHOUT_MALLOC_COUNTER();
+  expect_no_allocation_per_evaluation(GwsType::L1);
+}
+
+// DISABLED: fails today (open finding, docs/reliability.md): under L-infinity the evaluator
+// itself (quality.cpp, linf_points) resizes its Minkowski-sum point sets to each grasp's
+// vertex count, and Eigen reallocates on every size change: about 0.13 allocations per
+// evaluation (39 for 300 extra evaluations), where the search's own code now allocates none.
+// It also takes minutes (an L-infinity evaluation costs about 20 ms here). Run with
+// --gtest_also_run_disabled_tests.
+TEST(Allocations, DISABLED_SearchDoesNotAllocatePerEvaluationLInfinity) {
+  GRASP_TOOL_SKIP_WITHOUT_MALLOC_COUNTER();
+  expect_no_allocation_per_evaluation(GwsType::LInfinity);
 }
 
 TEST(Allocations, ContactRegionsPerCall) {
