@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Sets everything up (scripts/setup.sh --tests), then runs every test: ctest (static and shared
-# builds of the library) and pytest.
+# builds of the library, and the sanitizer builds of scripts/sanitize.sh unless
+# GRASP_TOOL_SANITIZE=0) and pytest.
 # Exits non-zero if either fails.
 set -uo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -17,11 +18,13 @@ printf '[test] building the shared-library C++ tests in build/cpp-shared\n' >&2
     -DGRASP_TOOL_BUILD_TESTS=ON -DGRASP_TOOL_TEST_CGAL=OFF >/dev/null &&
   .venv/bin/cmake --build build/cpp-shared &&
   .venv/bin/ctest --test-dir build/cpp-shared --output-on-failure -j2; } || status=1
-# The C++ tests under ASan + UBSan, the multithreaded ones under TSan (build/asan, build/tsan),
-# on request: GRASP_TOOL_SANITIZE=1. Not yet in CI: two more builds of the library, and five
-# tests over 15 min under ASan on a loaded machine (docs/reliability.md).
-if [[ "${GRASP_TOOL_SANITIZE:-0}" == 1 ]]; then
+# The C++ tests under ASan + UBSan, the multithreaded ones under TSan (build/asan, build/tsan;
+# docs/reliability.md, "Sanitizers and allocations"): part of every run, so CI runs them.
+# GRASP_TOOL_SANITIZE=0 skips them (a quick local run); anything else runs them.
+if [[ "${GRASP_TOOL_SANITIZE:-1}" != 0 ]]; then
   bash scripts/sanitize.sh || status=1
+else
+  printf '[test] sanitizer step skipped (GRASP_TOOL_SANITIZE=0)\n' >&2
 fi
 .venv/bin/python -m pytest "$@" || status=1
 exit $status
