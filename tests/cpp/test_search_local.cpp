@@ -5,6 +5,8 @@
 #include "search_test_objects.hpp"
 
 #include <gtest/gtest.h>
+#include <algorithm>
+#include <random>
 
 namespace gt = grasp_tool;
 namespace gd = grasp_tool::detail;
@@ -80,4 +82,57 @@ TEST(SearchLocal, RunStopsAtItsBudget) {
   ASSERT_FALSE(out.optima.empty());
   for (std::size_t r = 1; r < out.optima.size(); ++r)
     EXPECT_GE(out.optima[r - 1].quality.epsilon, out.optima[r].quality.epsilon);
+}
+
+// normalise_ggl against the former implementation (sorted copies of the index lists as keys):
+// rows with repeated contact sets in other orders, tied scores, non-qualifying rows, 2..6
+// contacts; the same rows, in the same order, with the same index order, and the dropped
+// row's buffer in the spare.
+TEST(GglUpkeep, NormaliseMatchesSortedCopies) {
+  auto sorted = [](std::vector<int> v) {
+    std::sort(v.begin(), v.end());
+    return v;
+  };
+  auto reference = [&](std::vector<gt::GraspRecord> rows, gt::GraspType type, std::size_t size) {
+    std::sort(rows.begin(), rows.end(), [&](const gt::GraspRecord& a, const gt::GraspRecord& b) {
+      const double sa = gd::score_of(a.quality, type), sb = gd::score_of(b.quality, type);
+      if (sa != sb) return sa > sb;
+      return sorted(a.indices) < sorted(b.indices);
+    });
+    std::vector<gt::GraspRecord> out;
+    std::vector<std::vector<int>> keys;
+    for (auto& r : rows) {
+      if (out.size() >= size) break;
+      std::vector<int> key = sorted(r.indices);
+      if (std::find(keys.begin(), keys.end(), key) != keys.end()) continue;
+      keys.push_back(key);
+      out.push_back(r);
+    }
+    return out;
+  };
+  std::mt19937 rng(5);
+  int dropped_with_spare = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const int n = 2 + trial % 5;
+    const gt::GraspType type = trial % 2 ? gt::GraspType::Power : gt::GraspType::Precision;
+    std::vector<gt::GraspRecord> rows(static_cast<std::size_t>(5 + rng() % 40));
+    for (auto& r : rows) {
+      for (int i = 0; i < n; ++i) r.indices.push_back(static_cast<int>(rng() % 9));  // repeats
+      r.quality.force_closure = rng() % 5 != 0;
+      r.quality.epsilon = 0.1 * static_cast<double>(rng() % 4);  // ties
+      r.quality.precision = 0.5 * static_cast<double>(rng() % 3);
+    }
+    const std::size_t size = 1 + rng() % 20;
+    const auto want = reference(rows, type, size);
+    gt::GraspRecord spare;
+    gd::normalise_ggl(rows, type, size, &spare);
+    ASSERT_EQ(rows.size(), want.size()) << "trial " << trial;
+    for (std::size_t r = 0; r < rows.size(); ++r) {
+      EXPECT_EQ(rows[r].indices, want[r].indices) << "trial " << trial << " row " << r;
+      EXPECT_EQ(rows[r].quality.epsilon, want[r].quality.epsilon);
+      EXPECT_EQ(rows[r].quality.force_closure, want[r].quality.force_closure);
+    }
+    if (spare.indices.capacity() >= static_cast<std::size_t>(n)) ++dropped_with_spare;
+  }
+  EXPECT_GT(dropped_with_spare, 100);  // most trials drop rows: their buffers come back
 }
