@@ -102,6 +102,15 @@ class ExpandingPolytope {
     return start(support, scale, out);
   }
 
+  /// The 6 vertices (columns of V, 6 x 6) of the facet the last successful run ended on:
+  /// the weakest facet, whose plane gave epsilon. False before any such run.
+  bool final_facet(Eigen::Matrix<double, 6, 6>& V) const {
+    if (final_facet_ < 0 || final_facet_ >= static_cast<int>(facets_.size())) return false;
+    const Facet& f = facets_[static_cast<std::size_t>(final_facet_)];
+    for (int k = 0; k < 6; ++k) V.col(k) = vertices_[static_cast<std::size_t>(f.v[k])];
+    return true;
+  }
+
  private:
   struct Facet {
     int v[6];
@@ -120,6 +129,7 @@ class ExpandingPolytope {
   };
 
   void reset() {
+    final_facet_ = -1;
     if (facets_.capacity() == 0) {  // typical sizes up front, so warm-up sees them all
       facets_.reserve(4096);
       vertices_.reserve(256);
@@ -243,6 +253,7 @@ class ExpandingPolytope {
       }
       const Facet& f = facets_[static_cast<std::size_t>(fi)];
       if (h <= f.b + stop_tol) {
+        final_facet_ = fi;
         out.epsilon = f.b;
         out.direction = f.a;
         out.vertices = static_cast<int>(vertices_.size());
@@ -444,6 +455,7 @@ class ExpandingPolytope {
   };
 
   std::vector<Facet> facets_;
+  int final_facet_ = -1;  // the facet the last expand() ended on
   std::vector<int> local_;  // hull point index -> vertex id (the hull start)
   std::vector<Vec6, Eigen::aligned_allocator<Vec6>> vertices_;
   std::vector<std::pair<double, int>> heap_;

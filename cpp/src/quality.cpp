@@ -66,6 +66,9 @@ struct GraspWorkspace::Impl {
   detail::SimplexHint simplex_hint = detail::SimplexHint::None;
   bool simplex_known = false;
   int simplex_columns[7] = {0, 0, 0, 0, 0, 0, 0};
+  // ... and of the weakest facet with the column most opposite to it (the better start).
+  bool facet_known = false;
+  int facet_columns[7] = {0, 0, 0, 0, 0, 0, 0};
 };
 
 GraspWorkspace::GraspWorkspace() : impl_(new Impl) {}
@@ -475,22 +478,56 @@ void linf_points(const WrenchMatrix& prim, int n, int m, GraspWorkspace::Impl& w
   }
 }
 
+/// The column of prim equal to v (the polytopes' vertices are copies of columns), or -1.
+int column_of(const WrenchMatrix& prim, const double* v) {
+  const int cols = static_cast<int>(prim.cols());
+  for (int j = 0; j < cols; ++j) {
+    const double* p = prim.data() + 6 * j;
+    if (p[0] == v[0] && p[1] == v[1] && p[2] == v[2] && p[3] == v[3] && p[4] == v[4] && p[5] == v[5]) return j;
+  }
+  return -1;
+}
+
 /// Stores which columns of prim the 6-D test's simplex is made of (start_simplex_hint).
 void remember_simplex(const WrenchMatrix& prim, const Certificate& c, GraspWorkspace::Impl& w) {
   w.simplex_known = false;
+  w.facet_known = false;
   if (!c.has_simplex) return;
-  const int cols = static_cast<int>(prim.cols());
   for (int k = 0; k < 7; ++k) {
-    const double* v = c.simplex.data() + 6 * k;
-    int j = 0;
-    for (; j < cols; ++j) {
-      const double* p = prim.data() + 6 * j;
-      if (p[0] == v[0] && p[1] == v[1] && p[2] == v[2] && p[3] == v[3] && p[4] == v[4] && p[5] == v[5]) break;
-    }
-    if (j == cols) return;  // not a column (cannot happen: the oracle returns columns)
-    w.simplex_columns[k] = j;
+    w.simplex_columns[k] = column_of(prim, c.simplex.data() + 6 * k);
+    if (w.simplex_columns[k] < 0) return;  // not a column (cannot happen: the oracle returns columns)
   }
   w.simplex_known = true;
+}
+
+/// Stores the columns of the weakest facet the expanding polytope ended on, and an apex
+/// column behind it: for a grasp that differs little, that simplex has the origin inside
+/// and a facet close to the weakest one, so the search from it ends in a few steps instead
+/// of growing from the 6-D test's simplex again. The apex is the column w whose ray through
+/// the origin meets the facet most centrally: with V the facet's vertices (6 x 6,
+/// invertible: the facet's plane misses the origin), that point has barycentric coordinates
+/// proportional to -V^-1 w, so w qualifies when V^-1 w < 0 and the smallest share is largest.
+void remember_facet(const WrenchMatrix& prim, GraspWorkspace::Impl& w) {
+  w.facet_known = false;
+  Eigen::Matrix<double, 6, 6> V;
+  if (!w.expanding.final_facet(V)) return;
+  for (int k = 0; k < 6; ++k) {
+    w.facet_columns[k] = column_of(prim, V.data() + 6 * k);
+    if (w.facet_columns[k] < 0) return;
+  }
+  const Eigen::PartialPivLU<Eigen::Matrix<double, 6, 6>> lu(V);
+  double best = 0.0;
+  w.facet_columns[6] = -1;
+  for (int j = 0; j < prim.cols(); ++j) {
+    const Wrench y = lu.solve(prim.col(j));
+    if (!(y.maxCoeff() < 0)) continue;
+    const double share = y.maxCoeff() / y.sum();  // the smallest coordinate's share (> 0)
+    if (share > best) {
+      best = share;
+      w.facet_columns[6] = j;
+    }
+  }
+  w.facet_known = w.facet_columns[6] >= 0;
 }
 
 /// Condition 1 and epsilon (L1, no external wrench) by the expanding polytope started from
@@ -499,15 +536,19 @@ void remember_simplex(const WrenchMatrix& prim, const Certificate& c, GraspWorks
 /// path gives; false (nothing decided) when the simplex no longer fits.
 bool start_from_known_simplex(const WrenchMatrix& prim, int n, int m, double scale1, double tol1,
                               GraspWorkspace::Impl& w, GraspQuality& q) {
-  Eigen::Matrix<double, 6, 7> simplex;
-  for (int k = 0; k < 7; ++k) {
-    if (w.simplex_columns[k] >= prim.cols()) return false;
-    simplex.col(k) = prim.col(w.simplex_columns[k]);
-  }
   Oracle<6> oracle{prim.data(), n, m, 0, false, Wrench::Zero()};
   auto support = [&oracle](const Wrench& a, Wrench& s) { return -oracle(-a, s); };
   detail::ExpandingPolytope::Result r;
-  if (!w.expanding.run(simplex, support, scale1, r)) return false;
+  const auto try_start = [&](bool known, const int* columns) {
+    if (!known) return false;
+    Eigen::Matrix<double, 6, 7> simplex;
+    for (int k = 0; k < 7; ++k) {
+      if (columns[k] >= prim.cols()) return false;
+      simplex.col(k) = prim.col(columns[k]);
+    }
+    return w.expanding.run(simplex, support, scale1, r);
+  };
+  if (!try_start(w.facet_known, w.facet_columns) && !try_start(w.simplex_known, w.simplex_columns)) return false;
   q.stage = DecisionStage::NearestFacet;
   q.force_closure = r.epsilon > tol1;
   if (q.force_closure) {
@@ -546,7 +587,7 @@ GraspQuality evaluate_primitive(const WrenchSpaceOptions& o, int n, GraspWorkspa
   const double scale_load = load_linf ? scale_inf : scale1;
   const double tol_load = o.relative_tolerance * scale_load;
   const bool hint = method == EvalMethod::Fast && w.simplex_hint == detail::SimplexHint::Reuse &&
-                    w.simplex_known && !linf && !ext && !o.compute_volume;
+                    (w.simplex_known || w.facet_known) && !linf && !ext && !o.compute_volume;
   if (hint && start_from_known_simplex(prim, n, m, scale1, tol1, w, q)) {
     ++stats.nearest_facet;
     if (q.force_closure) ++stats.force_closure;
@@ -571,6 +612,8 @@ GraspQuality evaluate_primitive(const WrenchSpaceOptions& o, int n, GraspWorkspa
     }
     if (!o.compute_volume) {
       const bool ok1 = out1 || fast_power(prim, n, m, linf, scale1, scale_inf, tol1, c1, w.expanding, q);
+      if (w.simplex_hint == detail::SimplexHint::Remember && !out1 && ok1 && q.force_closure && !linf && !ext)
+        remember_facet(prim, w);
       bool ok2 = !ext || out2;
       if (ext) q.external_ok = false;
       if (ext && !out2) {

@@ -26,7 +26,8 @@ double box_distance2(const Eigen::Vector3d& p, const Eigen::Vector3f& lo, const 
   for (int k = 0; k < 3; ++k) {
     const double below = static_cast<double>(lo[k]) - p[k];
     const double above = p[k] - static_cast<double>(hi[k]);
-    const double d = std::max({below, above, 0.0});
+    // At most one of the two is positive (lo <= hi): the same value as max(below, above, 0).
+    const double d = below > 0 ? below : (above > 0 ? above : 0.0);
     d2 += d * d;
   }
   return d2;
@@ -207,12 +208,19 @@ Eigen::Vector3d SurfaceIndex::normal_at(int k, const Eigen::Vector3d& p) const {
 SurfacePoint SurfaceIndex::nearest(const Eigen::Vector3d& q) const {
   SurfacePoint best;
   double best2 = std::numeric_limits<double>::infinity();
-  int stack[kMaxDepth + 4];
+  // Each entry keeps its box distance from when it was pushed, so a node's box is measured
+  // once (the same value as measuring it again when popped: the same pruning and order).
+  struct Entry {
+    int node;
+    double d2;
+  };
+  Entry stack[kMaxDepth + 4];
   int top = 0;
-  stack[top++] = 0;
+  stack[top++] = {0, box_distance2(q, nodes_[0].lo, nodes_[0].hi)};
   while (top > 0) {
-    const Node& node = nodes_[static_cast<std::size_t>(stack[--top])];
-    if (box_distance2(q, node.lo, node.hi) >= best2) continue;
+    const Entry e = stack[--top];
+    if (e.d2 >= best2) continue;
+    const Node& node = nodes_[static_cast<std::size_t>(e.node)];
     if (node.count > 0) {
       for (int k = node.first; k < node.first + node.count; ++k) {
         const Eigen::Vector3d p = closest_point_on_triangle(q, a_.col(k), b_.col(k), c_.col(k));
@@ -230,11 +238,11 @@ SurfacePoint SurfaceIndex::nearest(const Eigen::Vector3d& q) const {
     const double dr = box_distance2(q, nodes_[static_cast<std::size_t>(r)].lo, nodes_[static_cast<std::size_t>(r)].hi);
     // Push the farther child first so the nearer one is searched first.
     if (dl <= dr) {
-      if (dr < best2) stack[top++] = r;
-      if (dl < best2) stack[top++] = l;
+      if (dr < best2) stack[top++] = {r, dr};
+      if (dl < best2) stack[top++] = {l, dl};
     } else {
-      if (dl < best2) stack[top++] = l;
-      if (dr < best2) stack[top++] = r;
+      if (dl < best2) stack[top++] = {l, dl};
+      if (dr < best2) stack[top++] = {r, dr};
     }
   }
   best.normal = normal_at(best.face, best.point);
