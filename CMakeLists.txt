@@ -96,7 +96,6 @@ add_library(grasp_tool_core
   cpp/src/search_local.cpp
   cpp/src/search_certificate.cpp
   cpp/src/search_precision.cpp
-  cpp/src/search_four.cpp
 )
 add_library(grasp_tool::core ALIAS grasp_tool_core)
 grasp_tool_library(grasp_tool_core core GRASP_TOOL_API export.hpp)

@@ -23,11 +23,8 @@ Rows, per object and mu, each with --seeds seeds of the default strategy (its de
 - power4: 4 contacts, power; precision3: 3 contacts, precision. Best known: the best of every
   run including one at --long-factor x the default budget (precision3: that one only with
   --long-precision, but always one of the former search, precision_share=0, at --long-factor x
-  4000); with --before also --seeds runs of the former search (precision3: precision_share=0,
-  power4: triple_share=0) at its budget of 4000, reported beside the default and included in
-  the best known. power4 with --triple-share S: the row's runs and its long run with the
-  4-contact seeding (docs/search.md, "Four-contact seeding"; budget 16000, long run 16000 x
-  --long-factor).
+  4000; with --before also --seeds runs of the former search at its budget of 4000, reported
+  beside the default).
 Reported: the mean's and the worst seed's gap to the best known (relative; positive = worse),
 CV (std / mean) and the median wall time of a run on --threads threads. --write puts the table
 into docs/benchmarks.md (one block per part and row kind).
@@ -57,7 +54,6 @@ RANDOM_COUNT = 34
 ACROSS = 0.15      # m, the largest bounding-box side after scaling
 # The default budgets (docs/search.md) the long runs multiply.
 DEFAULT_BUDGET = {"power3": 16000, "power4": 4000, "precision3": None}
-SEEDED_POWER4_BUDGET = 16000  # the default budget of power4 with --triple-share > 0
 ROWS = {"power3": (3, "power"), "power4": (4, "power"), "precision3": (3, "precision")}
 
 
@@ -102,20 +98,15 @@ def row(entry, obj, kind, mu, a):
     contacts, grasp = ROWS[kind]
     sign = 1.0 if grasp == "power" else -1.0  # larger sign * quality is better
     runs = []
-    # power4 with --triple-share: the 4-contact seeding from a 3-contact search (off by default).
-    seeded = {"triple_share": a.triple_share} if kind == "power4" and a.triple_share else {}
     for seed in range(a.seeds):
-        r, wall = run(obj, contacts, grasp, mu, seed, a.threads, **seeded)
+        r, wall = run(obj, contacts, grasp, mu, seed, a.threads)
         runs.append({"quality": r.best.quality if r.found else None, "seconds": wall,
                      "evaluations": r.stats.evaluations})
     qs = [x["quality"] for x in runs if x["quality"] is not None]
     before = []
-    # The searches before issue 17's seedings: precision without the power-search bisection,
-    # 4-contact power without the 3-contact seeding (both with their former budget of 4000).
-    former = {"precision3": {"precision_share": 0}, "power4": {"triple_share": 0}}
-    if kind in former and a.before:
+    if kind == "precision3" and a.before:  # the search before issue 17's precision seeding
         for seed in range(a.seeds):
-            r, wall = run(obj, contacts, grasp, mu, seed, a.threads, budget=4000, **former[kind])
+            r, wall = run(obj, contacts, grasp, mu, seed, a.threads, budget=4000, precision_share=0)
             before.append({"quality": r.best.quality if r.found else None, "seconds": wall})
     source, extra = "runs", [x["quality"] for x in before if x["quality"] is not None]
     if kind == "power3":
@@ -127,8 +118,8 @@ def row(entry, obj, kind, mu, a):
         if c.complete:
             source = f"certificate ({c.seconds:.1f} s)"
     if not source.startswith("certificate") and not (kind == "precision3" and not a.long_precision):
-        budget = (SEEDED_POWER4_BUDGET if seeded else DEFAULT_BUDGET[kind]) or runs[0]["evaluations"]
-        r, wall = run(obj, contacts, grasp, mu, 1000, a.threads, budget=a.long_factor * budget, **seeded)
+        budget = DEFAULT_BUDGET[kind] or runs[0]["evaluations"]
+        r, wall = run(obj, contacts, grasp, mu, 1000, a.threads, budget=a.long_factor * budget)
         if r.found:
             extra.append(r.best.quality)
         source = f"best of runs + {a.long_factor}x run" if source == "runs" else source
@@ -194,10 +185,8 @@ def table(rows, kind):
         lines += ["", "Targets met: " + targets]
         b = [r["before"] for r in done if "before" in r]
         if b:
-            what = ("precision_share=0, budget 4000: the search before the precision seeding"
-                    if kind == "precision3" else
-                    "triple_share=0, budget 4000: the search before the 4-contact seeding")
-            lines += ["", f"Before ({what}), same rows and best known: mean within 1%: "
+            lines += ["", f"Before (precision_share=0, budget 4000: the search before the precision "
+                          f"seeding), same rows and best known: mean within 1%: "
                           f"{sum(x['mean_gap'] <= 0.01 for x in b)}/{len(b)}, CV at most 1%: "
                           f"{sum(x['cv'] <= 0.01 for x in b)}/{len(b)}; worst mean gap "
                           f"{100 * max(x['mean_gap'] for x in b):.2f}%, worst seed "
@@ -223,12 +212,8 @@ def main(argv=None):
     ap.add_argument("--list", action="store_true", help="print the split and exit")
     ap.add_argument("--long-precision", action="store_true",
                     help="precision3: also a long run of the default (slow; off: only the former search's)")
-    ap.add_argument("--triple-share", type=float, default=None,
-                    help="power4 rows: the default runs and the long run with this triple_share "
-                         "(the 4-contact seeding, budget 16000; off by default)")
     ap.add_argument("--before", action="store_true",
-                    help="precision3 and power4 rows: also the former search (precision_share=0 or "
-                         "triple_share=0, budget 4000)")
+                    help="precision3 rows: also the former search (precision_share=0, budget 4000)")
     a = ap.parse_args(argv)
     dev, test = split(object_set(a.random_urdfs))
     if a.list:

@@ -39,8 +39,7 @@ py::dict run_search(const GraspProblem& problem, int contacts, GraspType type,
                     std::int64_t max_evaluations, double max_seconds, int threads, int ggl_size,
                     int population, int generations, double mutation_probability,
                     double seed_fraction, int starts, bool certify, double certify_seconds,
-                    const py::object& progress, double precision_share,
-                    double triple_share) {
+                    const py::object& progress, double precision_share) {
   GraspConstraints c = exclusion_constraints(exclude_boxes, allowed);
   c.max_aperture = max_aperture;
   c.min_spacing = min_spacing;
@@ -57,7 +56,6 @@ py::dict run_search(const GraspProblem& problem, int contacts, GraspType type,
   o.seed_fraction = seed_fraction;
   o.starts = starts;
   o.precision_share = precision_share;
-  o.triple_share = triple_share;
   o.certify = certify;
   o.certify_seconds = certify_seconds;
 
@@ -172,7 +170,6 @@ void bind_search(py::module_& m) {
         py::arg("certify") = defaults.certify, py::arg("certify_seconds") = defaults.certify_seconds,
         py::arg("progress") = py::none(),
         py::arg("precision_share") = defaults.precision_share,
-        py::arg("triple_share") = defaults.triple_share,
         "Grasp search over the sample of `problem` (search.hpp); returns a dict of arrays. "
         "Use grasp_tool.optimize().");
 }

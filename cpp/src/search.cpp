@@ -220,8 +220,6 @@ SearchResult optimize_grasp(const SearchProblem& problem, const SearchOptions& o
   if (options.starts < 1) fail("starts", "an integer >= 1", options.starts);
   if (!(options.precision_share >= 0 && options.precision_share < 1))
     fail("precision_share", "a value in [0, 1)", options.precision_share);
-  if (!(options.triple_share >= 0 && options.triple_share < 1))
-    fail("triple_share", "a value in [0, 1)", options.triple_share);
   if (std::isnan(options.certify_seconds) || options.certify_seconds < 0)
     fail("certify_seconds", "a value >= 0 (0: no time limit)", options.certify_seconds);
   if (options.certify) {

@@ -9,7 +9,6 @@
 // task order, so the result does not depend on the thread count or scheduling.
 #include "search_detail.hpp"
 #include "search_directions.hpp"
-#include "search_four.hpp"
 #include "search_local.hpp"
 #include "search_precision.hpp"
 #include "search_tasks.hpp"
@@ -35,9 +34,6 @@ constexpr int kSeedKeep = 16;       // rows kept per seeding task
 // Precision under L1: each step of the bisection of power searches (search_precision.hpp)
 // gets budget / kPrecisionSteps evaluations (its share: SearchOptions::precision_share).
 constexpr std::int64_t kPrecisionSteps = 16;
-// 4 contacts, power, L1: evaluations each extension of a triple may spend (a one-contact best
-// response: at most kMoveEvals without improving, plus its patience).
-constexpr std::int64_t kExtendEvaluations = 200;
 
 /// One seeding task: random feasible grasps, the best kSeedKeep qualifying kept. Grasps whose
 /// bound over the coordinate directions cannot enter the full table are not evaluated.
@@ -104,9 +100,7 @@ SearchResult run_default(const SearchProblem& problem, const SearchOptions& opti
   const bool timed_only = options.max_evaluations == 0 && options.max_seconds > 0;
   // Precision under L1 may spend what a power search spends (its seeding runs power searches).
   const bool seeded_precision = sh.exact_precision && sh.n >= 3 && options.precision_share > 0;
-  // 4 contacts, power, L1: seeded from a 3-contact search (search_four.hpp).
-  const bool seeded_four = sh.n == 4 && sh.type == GraspType::Power && !sh.linf && options.triple_share > 0;
-  const bool power_budget = sweep_applies(sh) || (seeded_precision && sh.n == 3) || seeded_four;
+  const bool power_budget = sweep_applies(sh) || (seeded_precision && sh.n == 3);
   const std::int64_t budget = options.max_evaluations > 0 ? options.max_evaluations
                                                          : (power_budget ? 16000 : 4000);
   control.budget = budget;
@@ -158,16 +152,6 @@ SearchResult run_default(const SearchProblem& problem, const SearchOptions& opti
     result.stats.force_closure += ps.force_closure;
     result.stats.pruned += ps.pruned;
     for (auto& r : ps.rows) ggl.push_back(std::move(r));
-  }
-  // 4 contacts, power, L1: the best triples of a 3-contact search, each with its best fourth
-  // contact, join the GGL; the local searches start from the best of them.
-  if (seeded_four && !control.stop) {
-    const std::int64_t share = static_cast<std::int64_t>(options.triple_share * static_cast<double>(budget));
-    FourSeeds fs = four_seeds(sh, options, control, share, kExtendEvaluations, options.starts, threads);
-    used += fs.evaluations;
-    result.stats.force_closure += fs.force_closure;
-    result.stats.pruned += fs.pruned;
-    for (auto& r : fs.rows) ggl.push_back(std::move(r));
   }
   normalise_ggl(ggl, sh.type, std::max<std::size_t>(ggl_size, static_cast<std::size_t>(options.starts)));
   auto best_value = [&]() {

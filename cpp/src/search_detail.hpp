@@ -67,7 +67,7 @@ class Rng {
 };
 
 /// Phases: every stream is keyed by one of these and a task index.
-enum Phase : std::uint64_t { kPaper = 1, kSeeding = 2, kLocal = 3, kSweep = 4, kFour = 5 };
+enum Phase : std::uint64_t { kPaper = 1, kSeeding = 2, kLocal = 3, kSweep = 4 };
 
 /// Objective of a qualifying grasp as "larger is better": power epsilon, precision -precision.
 inline double score_of(const GraspQuality& q, GraspType type) {

@@ -41,18 +41,6 @@ void LocalSearch::sweep(std::vector<int> start, const GraspQuality& start_qualit
   keep_optimum();
 }
 
-void LocalSearch::extend(const std::vector<int>& triple, const GraspQuality& triple_quality) {
-  // The fourth slot starts on the triple's first sample, a placeholder never evaluated:
-  // pair_ok(k, k) is false, so the best response cannot keep it. Under L1 every fourth
-  // contact keeps at least the triple's epsilon, which is therefore the move's start key.
-  std::vector<int> start = triple;
-  start.push_back(triple[0]);
-  begin(std::move(start), &triple_quality);
-  if (!best_response(sh_.n - 1)) return;
-  ++version_;
-  keep_optimum();
-}
-
 void LocalSearch::begin(std::vector<int> start, const GraspQuality* start_quality) {
   cur_ = std::move(start);
   failed_single_.assign(static_cast<std::size_t>(sh_.n), -1);

@@ -79,12 +79,6 @@ class LocalSearch {
   /// anchors: no grasp containing a swept anchor beats the result (up to move patience).
   void sweep(std::vector<int> start, const GraspQuality& start_quality, const int* anchors, int count);
 
-  /// 4 contacts, power, L1 (search_four.hpp): the triple (3 samples, its own evaluated quality)
-  /// plus the best fourth contact of the whole surface for the triple fixed (the one-contact
-  /// best response), offered as the task's optimum. Nothing when no fourth contact beats the
-  /// triple's epsilon (no feasible one, or every one adds nothing).
-  void extend(const std::vector<int>& triple, const GraspQuality& triple_quality);
-
   void begin(std::vector<int> start, const GraspQuality* start_quality);
 
   /// Moves to a local optimum of the one-contact, pair and ridge moves (or until the budget).

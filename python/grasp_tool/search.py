@@ -282,8 +282,7 @@ def optimize(obj, *, contacts=3, mu=0.5, grasp="power", strategy="default", seed
              threads=None, constraints=None, gws="L1", progress: Optional[Callable] = None,
              f_max=DEFAULT_F_MAX, cone_edges=DEFAULT_CONE_EDGES, torque_scale=None, external_wrench=None,
              gravity=(0.0, 0.0, -9.81), ggl_size=None, neighbors=12, certify=False,
-             certify_seconds=None, load_gws=None, precision_share=None,
-             triple_share=None):
+             certify_seconds=None, load_gws=None, precision_share=None):
     """Search the optimal force-closure grasp of ``obj`` over its surface sample.
 
     Parameters
@@ -300,8 +299,7 @@ def optimize(obj, *, contacts=3, mu=0.5, grasp="power", strategy="default", seed
     seed: non-negative int; the same seed gives the same result for any thread count when the
         budget is in evaluations.
     budget: None (the strategy's default: paper runs its fixed schedule, default 16000
-        evaluations for 3-contact power and precision grasps under L1 and 4-contact power
-        grasps with triple_share > 0, 4000 otherwise), an int
+        evaluations for 3-contact power and precision grasps under L1, 4000 otherwise), an int
         (evaluations, deterministic), "2s" (seconds, not deterministic), or
         a dict ``{"evaluations": N, "seconds": S}`` (whichever ends first).
     threads: threads for the default strategy (None: all cores).
@@ -330,11 +328,6 @@ def optimize(obj, *, contacts=3, mu=0.5, grasp="power", strategy="default", seed
     precision_share: precision grasps under L1, default strategy: share of the budget in [0, 1)
         for the seeding by power searches over the samples sorted by wrench norm (None: 0.6;
         0: off, the faster but weaker search before issue 17; docs/search.md).
-    triple_share: 4-contact power grasps under L1, default strategy: share of the budget in
-        [0, 1) for the 3-contact search whose best triples, each with its best fourth contact,
-        seed the search, with a budget of 16000 (None or 0: off, random seeding with a budget of
-        4000: on the held-out benchmark 0.4 was no better at 4.6x the time; docs/search.md,
-        "Four-contact seeding").
 
     Returns
     -------
@@ -397,8 +390,7 @@ def optimize(obj, *, contacts=3, mu=0.5, grasp="power", strategy="default", seed
                 max_aperture, min_spacing, boxes, allowed, neighbors, strat, seed, max_evaluations,
                 max_seconds, nthreads, ggl, certify=bool(certify), certify_seconds=cert_seconds,
                 progress=progress,
-                **({} if precision_share is None else {"precision_share": float(precision_share)}),
-                **({} if triple_share is None else {"triple_share": float(triple_share)}))
+                **({} if precision_share is None else {"precision_share": float(precision_share)}))
             results.append(_result(raw, points, normals, options.f_max, m, t, strategy, n, seed,
                                    gws_label, c))
             results[-1].wrench_options = {"cone_edges": options.cone_edges, "f_max": options.f_max,

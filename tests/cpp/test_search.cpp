@@ -8,7 +8,6 @@
 #include <cmath>
 #include <functional>
 #include <set>
-#include <utility>
 
 namespace gt = grasp_tool;
 
@@ -222,15 +221,10 @@ TEST(SearchDefault, SameResultForOneAndTwoThreads) {
   Eigen::Matrix3Xd P, N;
   sphere_sample(400, 0.05, P, N);
   const gt::GraspProblem gp = make_problem(P, N, 0.4, 0.05);
-  // 4 contacts, power: seeded by a 3-contact search (search_four.cpp).
-  const std::pair<int, gt::GraspType> cases[] = {
-      {3, gt::GraspType::Power}, {3, gt::GraspType::Precision}, {4, gt::GraspType::Power}};
-  for (const auto& [n, type] : cases) {
-    SCOPED_TRACE(n);
-    const gt::SearchProblem sp(gp, n, type);
+  for (gt::GraspType type : {gt::GraspType::Power, gt::GraspType::Precision}) {
+    const gt::SearchProblem sp(gp, 3, type);
     gt::SearchOptions o;
     o.seed = 5;
-    if (n == 4) o.triple_share = 0.4;
     o.max_evaluations = 1500;
     o.threads = 1;
     const gt::SearchResult one = gt::optimize_grasp(sp, o);
@@ -244,7 +238,7 @@ TEST(SearchDefault, SameResultForOneAndTwoThreads) {
     EXPECT_EQ(one.history, two.history);
     ASSERT_EQ(one.ggl.size(), two.ggl.size());
     for (std::size_t i = 0; i < one.ggl.size(); ++i) EXPECT_EQ(one.ggl[i].indices, two.ggl[i].indices);
-    EXPECT_LE(one.stats.evaluations, 1500 + 64 * n);  // the budget, overshot by at most a task step
+    EXPECT_LE(one.stats.evaluations, 1500 + 64);  // the budget, overshot by at most a task step
   }
 }
 

@@ -202,8 +202,7 @@ struct SearchOptions {
   /// Evaluation budget (deterministic). 0: paper 100000 (a cap for its random phase; its
   /// schedule itself is fixed), default 16000 for 3-contact grasps under L1 (power: the ones
   /// with the anchor sweep; precision with precision_share > 0: the ones seeded by power
-  /// searches) and for 4-contact power grasps under L1 with triple_share > 0 (seeded by a
-  /// 3-contact search), 4000 otherwise (docs/search.md).
+  /// searches), 4000 otherwise (docs/search.md).
   std::int64_t max_evaluations = 0;
   /// Wall-time budget in seconds (not deterministic); 0 = none.
   double max_seconds = 0.0;
@@ -226,12 +225,6 @@ struct SearchOptions {
   /// searches over the samples sorted by wrench norm (docs/search.md, "Precision seeding");
   /// 0 turns it off (the search before issue 17: random seeding and precision moves only).
   double precision_share = 0.6;
-  /// 4-contact power grasps under L1: share of the evaluation budget (0..1) for the 3-contact
-  /// search whose best triples, each with its best fourth contact, seed the local searches
-  /// (docs/search.md, "Four-contact seeding"; with it the default budget is 16000). Off by
-  /// default: on the broad benchmark's held-out part 0.4 was no better than 0 (random
-  /// seeding, budget 4000) at 4.6x the time.
-  double triple_share = 0.0;
 
   /// After the search, prove its best grasp optimal over the sample (or improve it) by an
   /// exhaustive branch and bound: SearchResult::certificate. Only for 3 contacts, power, L1.
