@@ -30,6 +30,28 @@ void sample_support(const Shared& sh, const Wrench& u, Eigen::RowVectorXd& buf, 
     Eigen::Map<Eigen::RowVectorXd>(out, sh.K) = M.colwise().maxCoeff();
 }
 
+void sample_support_many(const Shared& sh, const Wrench* dirs, int count, double* out) {
+  const WrenchMatrix& W = sh.problem->grasp_problem().sample_wrenches();
+  const int K = sh.K, m = sh.m;
+  // Blocks of directions against one sample's cone edges at a time: one pass over the
+  // wrenches per block. Each product is Eigen's 6-D dot, as in support_pm() (the same
+  // rounding, so bounds compared with a threshold decide the same way).
+  constexpr int kBlock = 32;
+  double best[kBlock];
+  for (int x0 = 0; x0 < count; x0 += kBlock) {
+    const int nx = std::min(kBlock, count - x0);
+    for (int k = 0; k < K; ++k) {
+      for (int x = 0; x < nx; ++x) best[x] = -std::numeric_limits<double>::infinity();
+      for (int e = 0; e < m; ++e) {
+        const auto w = W.col(static_cast<Eigen::Index>(k) * m + e);
+        for (int x = 0; x < nx; ++x) best[x] = std::max(best[x], dirs[x0 + x].dot(w));
+      }
+      for (int x = 0; x < nx; ++x)
+        out[static_cast<std::ptrdiff_t>(x0 + x) * K + k] = sh.linf ? std::max(best[x], 0.0) : best[x];
+    }
+  }
+}
+
 void fill_base_support(Shared& sh) {
   sh.base_support.resize(static_cast<std::size_t>(sh.K) * sh.base_dirs.size());
   Eigen::RowVectorXd buf;

@@ -50,6 +50,11 @@ inline bool sweep_applies(const Shared& sh) {
 /// Support of every sample along u: out[k] = max_j u . w_kj (out has K entries; buf is
 /// scratch reused between calls).
 void sample_support(const Shared& sh, const Wrench& u, Eigen::RowVectorXd& buf, double* out);
+/// The same for `count` directions at once (one pass over the wrenches instead of one per
+/// direction: the pair moves' 26 moment directions at 20000 samples were a pass over 7.7 MB
+/// each): out[x K + k] = support of sample k along dirs[x], each product Eigen's 6-D dot as
+/// in support_pm() (the same values as sample_support(), test_search_directions).
+void sample_support_many(const Shared& sh, const Wrench* dirs, int count, double* out);
 
 /// Base directions: the 12 signed axes, then kSphere pure-force and kSphere pure-torque
 /// directions on a Fibonacci lattice (they cut candidates whose force or torque parts cannot

@@ -20,9 +20,9 @@ bool enumerate_pairs(const Shared& sh, const PairQuery& q, PairBuffers& buf, std
   const int D = S + E;
   buf.ext_support.resize(static_cast<std::size_t>(K) * static_cast<std::size_t>(std::max(E, 1)));
   buf.ext_fixed.resize(static_cast<std::size_t>(std::max(E, 1)));
+  if (E > 0) sample_support_many(sh, ext.data(), E, buf.ext_support.data());
   for (int x = 0; x < E; ++x) {
-    double* col = buf.ext_support.data() + static_cast<std::ptrdiff_t>(x) * K;
-    sample_support(sh, ext[static_cast<std::size_t>(x)], buf.row, col);
+    const double* col = buf.ext_support.data() + static_cast<std::ptrdiff_t>(x) * K;
     double f = -std::numeric_limits<double>::infinity();
     for (int l = 0; l < q.num_fixed; ++l) f = std::max(f, col[q.fixed[l]]);
     buf.ext_fixed[static_cast<std::size_t>(x)] = f;

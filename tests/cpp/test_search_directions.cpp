@@ -36,6 +36,39 @@ TEST(SearchDirections, SampleSupportIsTheMaxOverTheConeEdges) {
   }
 }
 
+// The many-direction pass against one direction at a time (bit for bit: the kernel's
+// threshold tests must decide as the per-direction supports do): 1..70 directions (blocks of 32
+// and a partial last one), L1 and L-infinity (clamped at 0), a zero direction included.
+TEST(SearchDirections, SampleSupportManyEqualsOneDirectionAtATime) {
+  const gt::GraspObject o = search_test_object("hammer", 60);
+  std::mt19937 gen(5);
+  std::normal_distribution<double> nd;
+  for (const bool linf : {false, true}) {
+    const gt::GraspProblem gp = search_test_problem(o, 0.4, linf ? gt::GwsType::LInfinity : gt::GwsType::L1);
+    const gt::SearchProblem sp(gp, 3, gt::GraspType::Power);
+    gd::Shared sh = gd::make_shared_state(sp);
+    ASSERT_EQ(sh.linf, linf);
+    Eigen::RowVectorXd buf;
+    std::vector<double> one(static_cast<std::size_t>(sh.K));
+    for (const int count : {1, 5, 26, 32, 33, 70}) {
+      std::vector<gt::Wrench> dirs(static_cast<std::size_t>(count));
+      for (auto& u : dirs) {
+        for (int a = 0; a < 6; ++a) u[a] = nd(gen);
+        u.normalize();
+      }
+      dirs[0].setZero();
+      std::vector<double> many(static_cast<std::size_t>(count) * sh.K, -7.0);
+      gd::sample_support_many(sh, dirs.data(), count, many.data());
+      for (int x = 0; x < count; ++x) {
+        gd::sample_support(sh, dirs[static_cast<std::size_t>(x)], buf, one.data());
+        for (int k = 0; k < sh.K; ++k)
+          ASSERT_EQ(many[static_cast<std::size_t>(x) * sh.K + k], one[static_cast<std::size_t>(k)])
+              << "linf " << linf << " count " << count << " direction " << x << " sample " << k;
+      }
+    }
+  }
+}
+
 // min over the directions of h_W(u) >= epsilon for every evaluated grasp, L1 and L-infinity,
 // with the base directions and with the GWS's own facet normals learned.
 TEST(SearchDirections, TableBoundIsAnUpperBoundOfEpsilon) {
