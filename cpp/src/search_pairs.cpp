@@ -70,6 +70,8 @@ bool enumerate_pairs(const Shared& sh, const PairQuery& q, PairBuffers& buf, std
   if (fixed3 >= 0) lm.resize(static_cast<std::size_t>(K));
   auto& acc = buf.acc;
   acc.resize(static_cast<std::size_t>(kw));
+  auto& nzw = buf.acc_words;
+  nzw.resize(static_cast<std::size_t>(kw));
   const int nc = static_cast<int>(cand.size());
   int stride = 7919 % std::max(nc, 1);
   while (nc > 1 && std::gcd(stride, nc) != 1) ++stride;
@@ -84,24 +86,51 @@ bool enumerate_pairs(const Shared& sh, const PairQuery& q, PairBuffers& buf, std
     // A time limit or a cancel is noticed within a move too (the evaluations cannot change here).
     if ((v & 255) == 255 && q.stop && (*q.stop)()) break;
     const int k = cand[static_cast<std::size_t>((offset + static_cast<std::int64_t>(v) * stride) % nc)];
-    // Partners k2 > k only: each unordered pair once.
+    // Partners k2 > k only: each unordered pair once. The partner set is kept as its
+    // nonzero words (ascending): the first AND leaves few, and the later ones touch only
+    // those (at 20000 samples a full AND was 313 words per direction).
     const int w0 = (k + 1) >> 6;
     if (w0 >= kw) continue;
-    for (int w = w0; w < kw; ++w) acc[static_cast<std::size_t>(w)] = cmask[static_cast<std::size_t>(w)];
-    if (((k + 1) & 63) != 0) acc[static_cast<std::size_t>(w0)] &= ~0ULL << ((k + 1) & 63);
-    bool any = true;
+    const std::uint64_t first_word = ((k + 1) & 63) != 0 ? ~0ULL << ((k + 1) & 63) : ~0ULL;
+    int nz = -1;  // -1: no direction has cut yet (the set is cmask from w0)
     for (int d : req) {
       const std::uint64_t* md = masks.data() + static_cast<std::size_t>(d) * kw;
       if ((md[k >> 6] >> (k & 63)) & 1ULL) continue;  // k covers d
-      std::uint64_t o = 0;
-      for (int w = w0; w < kw; ++w) o |= (acc[static_cast<std::size_t>(w)] &= md[w]);
-      if (!o) {
-        any = false;
-        break;
+      int j = 0;
+      if (nz < 0) {
+        for (int w = w0; w < kw; ++w) {
+          const std::uint64_t x = cmask[static_cast<std::size_t>(w)] & md[w] & (w == w0 ? first_word : ~0ULL);
+          if (x) {
+            acc[static_cast<std::size_t>(w)] = x;
+            nzw[static_cast<std::size_t>(j++)] = w;
+          }
+        }
+      } else {
+        for (int i = 0; i < nz; ++i) {
+          const int w = nzw[static_cast<std::size_t>(i)];
+          const std::uint64_t x = acc[static_cast<std::size_t>(w)] & md[w];
+          if (x) {
+            acc[static_cast<std::size_t>(w)] = x;
+            nzw[static_cast<std::size_t>(j++)] = w;
+          }
+        }
+      }
+      nz = j;
+      if (nz == 0) break;
+    }
+    if (nz == 0) continue;
+    if (nz < 0) {  // every direction covered by k (or by the fixed contacts)
+      nz = 0;
+      for (int w = w0; w < kw; ++w) {
+        const std::uint64_t x = cmask[static_cast<std::size_t>(w)] & (w == w0 ? first_word : ~0ULL);
+        if (x) {
+          acc[static_cast<std::size_t>(w)] = x;
+          nzw[static_cast<std::size_t>(nz++)] = w;
+        }
       }
     }
-    if (!any) continue;
-    for (int w = w0; w < kw; ++w)
+    for (int i = 0; i < nz; ++i) {
+      const int w = nzw[static_cast<std::size_t>(i)];
       for (std::uint64_t x = acc[static_cast<std::size_t>(w)]; x; x &= x - 1) {
         const int k2 = w * 64 + __builtin_ctzll(x);
         ++visits;
@@ -124,6 +153,7 @@ bool enumerate_pairs(const Shared& sh, const PairQuery& q, PairBuffers& buf, std
         if (b <= t) continue;
         out.push_back(Candidate{b, 0.0, k, k2, q.seen});
       }
+    }
   }
   return v >= nc;
 }

@@ -22,6 +22,7 @@ struct PairBuffers {
   // Per required direction the mask of the samples covering it, the candidates' mask, the
   // partner mask, the required directions (most constrained first) and their cover counts.
   std::vector<std::uint64_t> masks, cand_mask, acc;
+  std::vector<int> acc_words;         // the words of acc that are not zero, ascending
   std::vector<int> required, cover_count;
   std::vector<Wrench> line_moments;  // per candidate k: the moment about the line fixed3-k
   Eigen::RowVectorXd row;            // sample_support() scratch
