@@ -52,8 +52,11 @@ FastPathStats& FastPathStats::operator+=(const FastPathStats& o) {
 
 struct GraspWorkspace::Impl {
   WrenchMatrix primitive;  // 6 x (n m): the primitive wrenches of the grasp
-  WrenchMatrix sums;       // the L-infinity point set, pruned to hull vertices (full-hull path only)
-  WrenchMatrix sums_next;  // the next contact's sums while pruning
+  // The L-infinity point set, pruned to hull vertices (full-hull path only), and the next
+  // contact's sums while pruning: capacity buffers, grown and never shrunk (Eigen reallocates
+  // at every size change), their first columns in use (linf_points() returns how many).
+  WrenchMatrix sums;
+  WrenchMatrix sums_next;
   Eigen::Matrix3Xd positions;  // 3 x n contact positions (for the contact-pair certificate)
   const WrenchMatrix* points = &primitive;  // the GWS point set of the last evaluation
   HullWorkspace hull_ws;
@@ -443,36 +446,47 @@ bool fast_power(const WrenchMatrix& prim, int n, int m, bool linf, double scale1
   return true;
 }
 
-/// Points whose hull is the L-infinity set conv(sum_i ({0} U {w_ij})), into w.sums: the sums
-/// are formed contact by contact and, once a partial sum is full-dimensional, cut back to its
-/// hull vertices, since conv(A + B) = conv(vert A + vert B). The same hull as all (m + 1)^n
-/// sums (531441 points for 6 contacts and 8 edges, a hull that does not finish), from a few
-/// thousand points. Uses w.hull_ws and w.hull.
-void linf_points(const WrenchMatrix& prim, int n, int m, GraspWorkspace::Impl& w) {
+/// Makes `buffer` hold at least `cols` columns: grows only, contents not kept.
+void reserve_columns(WrenchMatrix& buffer, Eigen::Index cols) {
+  if (buffer.cols() < cols) buffer.resize(6, cols);
+}
+
+/// Points whose hull is the L-infinity set conv(sum_i ({0} U {w_ij})), into the first
+/// columns of w.sums (returns how many): the sums are formed contact by contact and, once a
+/// partial sum is full-dimensional, cut back to its hull vertices, since
+/// conv(A + B) = conv(vert A + vert B). The same hull as all (m + 1)^n sums (531441 points
+/// for 6 contacts and 8 edges, a hull that does not finish), from a few thousand points.
+/// Uses w.hull_ws and w.hull; w.sums and w.sums_next only grow, so nothing is allocated once
+/// they are as large as the grasps need.
+Eigen::Index linf_points(const WrenchMatrix& prim, int n, int m, GraspWorkspace::Impl& w) {
   constexpr Eigen::Index kPruneAbove = 512;  // smaller sets go to the next contact as they are
   WrenchMatrix& cur = w.sums;
   WrenchMatrix& next = w.sums_next;
-  cur.resize(6, 1);
+  reserve_columns(cur, 1);
   cur.col(0).setZero();
+  Eigen::Index k = 1;  // columns of cur in use
   HullOptions ho;
   ho.compute_neighbors = false;
   ho.compute_volume = false;
   for (int i = 0; i < n; ++i) {
-    const Eigen::Index k = cur.cols();
-    next.resize(6, k * (m + 1));
-    next.leftCols(k) = cur;  // contact i adds nothing
+    const Eigen::Index k_next = k * (m + 1);
+    reserve_columns(next, k_next);
+    next.leftCols(k) = cur.leftCols(k);  // contact i adds nothing
     for (int j = 0; j < m; ++j)
-      next.middleCols((j + 1) * k, k) = cur.colwise() + prim.col(i * m + j);
-    if (i + 1 < n && next.cols() > kPruneAbove) {
-      convex_hull(next, ho, w.hull_ws, w.hull);
+      next.middleCols((j + 1) * k, k) = cur.leftCols(k).colwise() + prim.col(i * m + j);
+    if (i + 1 < n && k_next > kPruneAbove) {
+      convex_hull(next.leftCols(k_next), ho, w.hull_ws, w.hull);
       if (w.hull.rank == 6) {  // a flat set has no vertex list: keep it whole
-        cur.resize(6, static_cast<Eigen::Index>(w.hull.vertices.size()));
-        for (std::size_t v = 0; v < w.hull.vertices.size(); ++v) cur.col(v) = next.col(w.hull.vertices[v]);
+        k = static_cast<Eigen::Index>(w.hull.vertices.size());
+        reserve_columns(cur, k);
+        for (Eigen::Index v = 0; v < k; ++v) cur.col(v) = next.col(w.hull.vertices[static_cast<std::size_t>(v)]);
         continue;
       }
     }
     cur.swap(next);
+    k = k_next;
   }
+  return k;
 }
 
 /// Stores which columns of prim the 6-D test's simplex is made of (start_simplex_hint).
@@ -675,9 +689,9 @@ GraspQuality evaluate_primitive(const WrenchSpaceOptions& o, int n, GraspWorkspa
     return q;
   }
   if (need_eps || need_ext || (linf && o.compute_volume)) {
-    linf_points(prim, n, m, w);
+    const Eigen::Index sums = linf_points(prim, n, m, w);
     ho.compute_volume = o.compute_volume && linf;
-    convex_hull(w.sums, ho, w.hull_ws, w.hull);
+    convex_hull(w.sums.leftCols(sums), ho, w.hull_ws, w.hull);
     const HullFigures hi = hull_figures(w.hull, q.rank, load_linf ? &o.external_wrench : nullptr);
     q.num_facets = w.hull.num_facets();
     if (linf) {

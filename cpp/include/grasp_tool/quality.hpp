@@ -111,7 +111,12 @@ class GRASP_TOOL_API GraspWorkspace {
   /// Counters of the evaluations made with this workspace.
   FastPathStats stats;
   /// The primitive wrenches of the last evaluation (6 x n m, column i*m + j), the L1 point
-  /// set; the L-infinity set is their Minkowski sum (minkowski_sum_wrenches()).
+  /// set, under either GWS type: the L-infinity set is their Minkowski sum
+  /// (minkowski_sum_wrenches()), which the evaluation forms only inside its full-hull path,
+  /// in capacity buffers of its own that it does not hand out. A reference to the
+  /// workspace's buffer, exactly n m columns: valid until the next evaluation with this
+  /// workspace (which overwrites it, and reallocates it when n m changes), its move or its
+  /// destruction; copy it to keep it.
   const WrenchMatrix& wrenches() const;
   /// The hull of the last evaluation that built one (the fast path often builds none).
   const HullResult& hull() const;
