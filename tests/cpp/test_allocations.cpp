@@ -128,13 +128,14 @@ namespace {
 
 // A search allocates its problem-sized buffers and its result; what it must not do is
 // allocate per evaluation: the count may not grow with the budget.
-void expect_no_allocation_per_evaluation(GwsType gws) {
+void expect_no_allocation_per_evaluation(GwsType gws, std::int64_t small, std::int64_t large,
+                                         std::int64_t evaluations_per_allocation) {
   const GraspProblem gp(hammer().samples.points, hammer().samples.normals, 0.5, options(gws));
   const SearchProblem sp(gp, 3, GraspType::Power);
   long count[2] = {0, 0};
   std::int64_t evaluations[2] = {0, 0};
   for (int b = 0; b < 2; ++b) {
-    const SearchOptions so = one_thread(b ? 8000 : 2000, 3);
+    const SearchOptions so = one_thread(b ? large : small, 3);
     optimize_grasp(sp, so);  // warm-up of any lazily built state
     SearchResult r;
     count[b] = allocations_of([&] { r = optimize_grasp(sp, so); });
@@ -144,8 +145,9 @@ void expect_no_allocation_per_evaluation(GwsType gws) {
               "%ld for %lld\n", gws == GwsType::L1 ? "L1" : "L-infinity", count[0],
               static_cast<long long>(evaluations[0]), count[1], static_cast<long long>(evaluations[1]));
   EXPECT_GT(evaluations[1], 2 * evaluations[0]);
-  // At most one allocation per 100 extra evaluations (a growing result list, say).
-  EXPECT_LE(count[1] - count[0], (evaluations[1] - evaluations[0]) / 100);
+  // At most one allocation per `evaluations_per_allocation` extra evaluations (a growing
+  // result list, say).
+  EXPECT_LE(count[1] - count[0], (evaluations[1] - evaluations[0]) / evaluations_per_allocation);
 }
 
 }  // namespace
@@ -156,18 +158,21 @@ void expect_no_allocation_per_evaluation(GwsType gws) {
 // GGL upkeep, a vector per kick); after it 2188 and 2209 (docs/reliability.md).
 TEST(Allocations, SearchDoesNotAllocatePerEvaluation) {
   GRASP_TOOL_SKIP_WITHOUT_MALLOC_COUNTER();
-  expect_no_allocation_per_evaluation(GwsType::L1);
+  expect_no_allocation_per_evaluation(GwsType::L1, 2000, 8000, 100);
 }
 
-// DISABLED: fails today (open finding, docs/reliability.md): under L-infinity the evaluator
-// itself (quality.cpp, linf_points) resizes its Minkowski-sum point sets to each grasp's
-// vertex count, and Eigen reallocates on every size change: about 0.13 allocations per
-// evaluation (39 for 300 extra evaluations), where the search's own code now allocates none.
-// It also takes minutes (an L-infinity evaluation costs about 20 ms here). Run with
-// --gtest_also_run_disabled_tests.
-TEST(Allocations, DISABLED_SearchDoesNotAllocatePerEvaluationLInfinity) {
+// Issue 18: under L-infinity the evaluator itself allocated: linf_points (quality.cpp) resized
+// its Minkowski-sum point sets to each grasp's vertex count and Eigen reallocates at every
+// size change; they are capacity buffers now. Small budgets: past the first few hundred
+// evaluations an L-infinity evaluation here costs tens of milliseconds, so the L1 test's
+// budgets took minutes; these take a few seconds. GCC -O3, 1 thread: before the fix 2001
+// allocations for 100 evaluations and 2025 for 300 (+24, 0.12 per extra evaluation),
+// after it 1998 and 2006 (+8: the hull workspace's buffers growing to the largest hull the
+// search meets, 4 allocations counted twice, not one per evaluation). Hence the bound of 1
+// per 20 extra evaluations (10 here), where the L1 test allows 1 per 100 over 4300.
+TEST(Allocations, SearchDoesNotAllocatePerEvaluationLInfinity) {
   GRASP_TOOL_SKIP_WITHOUT_MALLOC_COUNTER();
-  expect_no_allocation_per_evaluation(GwsType::LInfinity);
+  expect_no_allocation_per_evaluation(GwsType::LInfinity, 100, 300, 20);
 }
 
 TEST(Allocations, ContactRegionsPerCall) {
