@@ -97,6 +97,7 @@ add_library(grasp_tool_core
   cpp/src/search_certificate.cpp
   cpp/src/search_precision.cpp
   cpp/src/search_four.cpp
+  cpp/src/refine.cpp
 )
 add_library(grasp_tool::core ALIAS grasp_tool_core)
 grasp_tool_library(grasp_tool_core core GRASP_TOOL_API export.hpp)
@@ -182,6 +183,7 @@ if(GRASP_TOOL_BUILD_PYTHON)
     bindings/search.cpp
     bindings/assist.cpp
     bindings/contact_regions.cpp
+    bindings/refine.cpp
   )
   target_link_libraries(_core PRIVATE grasp_tool)
   target_compile_definitions(_core PRIVATE GRASP_TOOL_VERSION="${PROJECT_VERSION}")

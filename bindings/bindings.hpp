@@ -10,4 +10,5 @@ void bind_mesh(pybind11::module_& m);
 void bind_search(pybind11::module_& m);
 void bind_assist(pybind11::module_& m);
 void bind_contact_regions(pybind11::module_& m);
+void bind_refine(pybind11::module_& m);
 }  // namespace grasp_tool::bindings

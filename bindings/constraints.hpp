@@ -1,6 +1,7 @@
 #pragma once
 // The excluded samples of a search as Python passes them (boxes and an optional boolean mask),
-// shared by the search and the contact-region bindings.
+// shared by the search, refinement and contact-region bindings, and the quality dict of their
+// results.
 #include "grasp_tool/search.hpp"
 
 #include <pybind11/eigen.h>
@@ -29,6 +30,27 @@ inline GraspConstraints exclusion_constraints(const ExcludeBoxes& boxes, const A
     c.allowed.assign(allowed->data(), allowed->data() + allowed->shape(0));
   }
   return c;
+}
+
+/// The search's constraints as Python passes them: boxes, mask, aperture (m), spacing (m).
+inline GraspConstraints search_constraints(const ExcludeBoxes& boxes, const AllowedMask& allowed,
+                                           double max_aperture, double min_spacing) {
+  GraspConstraints c = exclusion_constraints(boxes, allowed);
+  c.max_aperture = max_aperture;
+  c.min_spacing = min_spacing;
+  return c;
+}
+
+/// The measures of a grasp evaluation as a dict (search and refinement results).
+inline pybind11::dict quality_dict(const GraspQuality& q) {
+  pybind11::dict d;
+  d["force_closure"] = q.force_closure;
+  d["external_ok"] = q.external_ok;
+  d["epsilon"] = q.epsilon;
+  d["precision"] = q.precision;
+  d["rank"] = q.rank;
+  d["weakest_direction"] = Eigen::VectorXd(q.weakest_direction);
+  return d;
 }
 
 }  // namespace grasp_tool::bindings

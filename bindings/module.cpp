@@ -14,4 +14,5 @@ PYBIND11_MODULE(_core, m) {
   b::bind_search(m);
   b::bind_assist(m);
   b::bind_contact_regions(m);
+  b::bind_refine(m);
 }

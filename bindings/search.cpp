@@ -21,17 +21,6 @@ namespace py = pybind11;
 namespace grasp_tool::bindings {
 namespace {
 
-py::dict quality_dict(const GraspQuality& q) {
-  py::dict d;
-  d["force_closure"] = q.force_closure;
-  d["external_ok"] = q.external_ok;
-  d["epsilon"] = q.epsilon;
-  d["precision"] = q.precision;
-  d["rank"] = q.rank;
-  d["weakest_direction"] = Eigen::VectorXd(q.weakest_direction);
-  return d;
-}
-
 py::dict run_search(const GraspProblem& problem, int contacts, GraspType type,
                     double max_aperture, double min_spacing,
                     const ExcludeBoxes& exclude_boxes, const AllowedMask& allowed,
@@ -41,9 +30,7 @@ py::dict run_search(const GraspProblem& problem, int contacts, GraspType type,
                     double seed_fraction, int starts, bool certify, double certify_seconds,
                     const py::object& progress, double precision_share,
                     double triple_share) {
-  GraspConstraints c = exclusion_constraints(exclude_boxes, allowed);
-  c.max_aperture = max_aperture;
-  c.min_spacing = min_spacing;
+  const GraspConstraints c = search_constraints(exclude_boxes, allowed, max_aperture, min_spacing);
   SearchOptions o;
   o.strategy = strategy;
   o.seed = seed;

@@ -49,6 +49,9 @@ grasp_tool_add_test(test_search_precision test_search_precision.cpp)
 grasp_tool_add_test(test_search_four test_search_four.cpp)
 set_tests_properties(test_search_four PROPERTIES TIMEOUT 900)
 
+# Surface refinement of the search's best grasps (issue 17)
+grasp_tool_add_test(test_refine test_refine.cpp)
+
 # Live assistance (issue 12)
 grasp_tool_add_test(test_assist test_assist.cpp)
 # The hot-path entries with the malloc-seeing counter (issue 18)
