@@ -464,13 +464,18 @@ def _search_options(f):
 @click.option("--force", is_flag=True,
               help="Replace the files an earlier run of this tool wrote in the output folder.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar or log lines on stderr.")
+@click.option("--refine/--no-refine", default=None,
+              help="Refine the best grasps on the mesh after the search: contacts move across the "
+                   "triangles while the quality improves (docs/search.md, 'Surface refinement'). "
+                   "Default: on, except with --strategy paper, --certify or --regions.")
 def optimize(mesh, object_name, samples, scale, units, contacts, mu, grasp, strategy, seed, budget,
              threads, max_aperture, min_spacing, f_max, load, mass, load_gws, gws, out, visuals, regions,
-             certify, certify_seconds, fmt, force, quiet):
+             certify, certify_seconds, fmt, force, quiet, refine):
     """Search the optimal force-closure grasp of an object, per grasp type and friction."""
     from . import cli_checks as checks
     from . import results as R
     from .quality import DEFAULT_CONE_EDGES, DEFAULT_F_MAX, load_wrench
+    from .search import default_refine
     from .staging import Staging
 
     import numpy as np
@@ -484,6 +489,11 @@ def optimize(mesh, object_name, samples, scale, units, contacts, mu, grasp, stra
     if regions is not None and gws != "L1":
         raise InputError("--regions: expected --gws L1 (contact regions are proved for the L1 GWS "
                          "only), got --gws Linf")
+    if refine and regions is not None:
+        raise InputError("--refine: contact regions (--regions) are sets of samples around sample "
+                         "contacts, a refined grasp's contacts are mesh points; drop one of them")
+    # Contact regions need the sample's grasp: no refinement by default with --regions.
+    refine_on = bool(default_refine(strategy, bool(certify)) and regions is None if refine is None else refine)
     f_max = f_max or dict.fromkeys(GRASPS, DEFAULT_F_MAX)
     # The command line's spacing: a finger's width for precision grasps unless given.
     spacing = {g: min_spacing if min_spacing is not None else
@@ -515,7 +525,8 @@ def optimize(mesh, object_name, samples, scale, units, contacts, mu, grasp, stra
                 res = _search(obj, log, contacts=contacts, mu=m, grasp=g, strategy=strategy, seed=seed,
                               budget=budget, threads=threads, constraints=constraints or None, gws=gws,
                               f_max=f_max[g], external_wrench=external, load_gws=load_gws,
-                              **({"certify": True, "certify_seconds": certify_seconds} if certify else {}))
+                              **({"certify": True, "certify_seconds": certify_seconds} if certify else {}),
+                              refine=refine_on)
                 entry = R.result_entry(obj, res, g, m, rho)
                 entry["f_max"] = f_max[g]
                 entry["min_spacing"] = spacing[g]
@@ -543,6 +554,7 @@ def optimize(mesh, object_name, samples, scale, units, contacts, mu, grasp, stra
             "constraints": {"max_aperture": max_aperture, "min_spacing": min_spacing},
             "regions": regions,
             **({"certify": True, "certify_seconds": certify_seconds} if certify else {}),
+            "refine": refine_on,
             "external_load": None if external is None else {
                 "force": R.vector(external[:3]), "torque": R.vector(external[3:] * rho),
                 "mass": mass, "load": None if load is None else R.vector(load), "gws": load_gws or gws},

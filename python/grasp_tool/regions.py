@@ -122,6 +122,11 @@ def _grasp_spec(grasp, k):
     if isinstance(grasp, OptimizeResult):
         if grasp.best is None:
             raise ValueError("grasp: the OptimizeResult found no force-closure grasp")
+        if getattr(grasp.best, "refined", False):
+            # Regions are sets of samples around sample contacts; a refined grasp's contacts
+            # are points of the mesh (docs/search.md, "Surface refinement").
+            raise ValueError("grasp: the result's grasp was refined on the mesh (its contacts are "
+                             "not samples); contact regions need optimize(..., refine=False)")
         return (np.asarray(grasp.best.indices), grasp.mu, grasp.grasp, grasp.gws, grasp.constraints,
                 grasp.wrench_options or {})
     if isinstance(grasp, Grasp):

@@ -310,6 +310,21 @@ def file_positions(obj, points) -> np.ndarray:
     return (np.asarray(points, dtype=float).reshape(-1, 3) + origin) / scale
 
 
+def refinement(r, grasp: str, best) -> dict:
+    """The `refinement` member of a result entry (``optimize(refine=True)``)."""
+    u = r.unrefined
+    out = {"refined": bool(r.refined), "skipped": r.skipped,
+           "unrefined_quality": None if u is None else number(u.quality),
+           "unrefined_epsilon": None if u is None else number(u.epsilon),
+           "grasps": int(r.grasps), "row": None if r.row is None else int(r.row),
+           "moves": int(r.moves), "evaluations": int(r.evaluations), "seconds": number(r.seconds)}
+    if u is not None:
+        out["unrefined_indices"] = [int(i) for i in np.asarray(u.indices).ravel()]
+    if r.refined and best is not None:
+        out["nearest_samples"] = [int(i) for i in np.asarray(best.indices).ravel()]
+    return out
+
+
 def result_entry(obj, res, grasp: str, mu: float, rho: float) -> dict:
     """One element of `results` in result.json from an ``optimize()`` result."""
     best = getattr(res, "best", None)
@@ -327,8 +342,12 @@ def result_entry(obj, res, grasp: str, mu: float, rho: float) -> dict:
     }
     if getattr(res, "certificate", None) is not None:
         entry["certificate"] = certificate(res.certificate)
+    if getattr(res, "refinement", None) is not None:
+        entry["refinement"] = refinement(res.refinement, grasp, best)
     if found:
-        entry["contacts"] = contacts(best.points, best.normals, best.forces, best.indices,
+        # Refined contacts are points of the mesh, not samples: no sample index.
+        entry["contacts"] = contacts(best.points, best.normals, best.forces,
+                                     None if getattr(best, "refined", False) else best.indices,
                                      file_points=file_positions(obj, best.points))
         entry["jacobian"] = jacobian(best.points, obj.center_of_mass, rho)
     return entry

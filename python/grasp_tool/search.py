@@ -19,7 +19,20 @@ import numpy as np
 from . import _core
 from .quality import DEFAULT_CONE_EDGES, DEFAULT_F_MAX, MAX_THREADS, _options, _points, load_wrench
 
-__all__ = ["optimize", "Constraints", "Grasp", "GraspTable", "SearchStats", "OptimizeResult"]
+__all__ = ["optimize", "Constraints", "Grasp", "GraspTable", "SearchStats", "OptimizeResult",
+           "Refinement"]
+
+#: GGL rows refined, evaluations per row (docs/search.md, "Surface refinement").
+REFINE_ROWS = 4
+REFINE_EVALUATIONS = 1000
+
+
+def default_refine(strategy: str, certify: bool) -> bool:
+    """optimize()'s ``refine`` when None: on for the default strategy (measured: better grasps
+    at about 1-2% of a run's time, docs/search.md "Surface refinement"), off for the paper's
+    GA (reproduced as published) and with ``certify`` (a proof over the sample)."""
+    return strategy == "default" and not certify
+
 
 GRASP_TYPES = ("power", "precision")
 STRATEGIES = ("default", "paper")
@@ -74,6 +87,10 @@ class Grasp:
     precision: float
     rank: int
     weakest_direction: np.ndarray
+    #: True when the contacts come from the surface refinement (``optimize(refine=True)``):
+    #: points of the mesh with its normals, not samples; ``indices`` then holds each
+    #: contact's nearest sample (for readers that need a sample row), not the contact itself.
+    refined: bool = False
 
 
 @dataclass
@@ -139,6 +156,25 @@ class Certificate:
 
 
 @dataclass
+class Refinement:
+    """The surface refinement of a result (``optimize(..., refine=True)``; docs/search.md,
+    "Surface refinement"): ``refined`` (a refined grasp beat the search's best over the
+    sample, and ``result.best`` is it), ``skipped`` (None, or why nothing was refined),
+    ``unrefined`` (the search's best over the sample, a Grasp), ``grasps`` (GGL rows refined),
+    ``row`` (the row the returned grasp started from, None when not refined), ``moves`` and
+    ``evaluations`` (summed over the rows), ``seconds`` (wall time, not in ``stats``)."""
+
+    refined: bool
+    skipped: Optional[str]
+    unrefined: Optional[Grasp]
+    grasps: int = 0
+    row: Optional[int] = None
+    moves: int = 0
+    evaluations: int = 0
+    seconds: float = 0.0
+
+
+@dataclass
 class OptimizeResult:
     """Result for one (mu, grasp type): ``best`` (a Grasp, None when nothing qualified),
     ``ggl`` (GraspTable), ``stats`` (SearchStats), ``history`` (best quality per generation
@@ -159,6 +195,8 @@ class OptimizeResult:
     #: that contact_regions() evaluates the same wrench space.
     wrench_options: Optional[dict] = None
     certificate: Optional[Certificate] = None
+    #: Set when refine was (None otherwise).
+    refinement: Optional[Refinement] = None
 
     @property
     def found(self) -> bool:
@@ -283,7 +321,7 @@ def optimize(obj, *, contacts=3, mu=0.5, grasp="power", strategy="default", seed
              f_max=DEFAULT_F_MAX, cone_edges=DEFAULT_CONE_EDGES, torque_scale=None, external_wrench=None,
              gravity=(0.0, 0.0, -9.81), ggl_size=None, neighbors=12, certify=False,
              certify_seconds=None, load_gws=None, precision_share=None,
-             triple_share=None):
+             triple_share=None, refine=None):
     """Search the optimal force-closure grasp of ``obj`` over its surface sample.
 
     Parameters
@@ -335,6 +373,15 @@ def optimize(obj, *, contacts=3, mu=0.5, grasp="power", strategy="default", seed
         seed the search, with a budget of 16000 (None or 0: off, random seeding with a budget of
         4000: on the held-out benchmark 0.4 was no better at 4.6x the time; docs/search.md,
         "Four-contact seeding").
+    refine: True, False or None (the default: True for the default strategy, False for
+        "paper" and with ``certify``). Refine the best grasps on the mesh after the search
+        (docs/search.md, "Surface refinement"): the contacts of the GGL's best 4 rows move
+        across the mesh's triangles (with its normals) while the quality improves, and the best
+        refined grasp replaces ``best`` when it beats it (``best.refined``; ``best.indices`` are
+        then the nearest samples; ``result.refinement`` records it with the unrefined grasp;
+        ``ggl`` stays the sample's). Needs ``obj.vertices``/``obj.faces``; skipped (with the
+        reason in ``result.refinement.skipped``) under a sample-mask constraint, which cannot be
+        checked off the sample.
 
     Returns
     -------
@@ -370,6 +417,11 @@ def optimize(obj, *, contacts=3, mu=0.5, grasp="power", strategy="default", seed
     if certify and (grasp != "power" or n != 3):
         raise ValueError("certify: the certificate covers 3-contact power grasps under the L1 GWS, "
                          f"got contacts={n}, grasp={grasp!r}")
+    if refine is None:  # the default; an object without a mesh (arrays of samples only): off
+        refine = default_refine(strategy, bool(certify)) and _has_mesh(obj)
+    if not isinstance(refine, (bool, np.bool_)):
+        raise ValueError(f"refine: expected None, True or False, got {refine!r}")
+    index = _surface_index(obj) if refine else None
     cert_seconds = 0.0
     if certify_seconds is not None:
         cert_seconds = _real(certify_seconds)
@@ -401,12 +453,81 @@ def optimize(obj, *, contacts=3, mu=0.5, grasp="power", strategy="default", seed
                 **({} if triple_share is None else {"triple_share": float(triple_share)}))
             results.append(_result(raw, points, normals, options.f_max, m, t, strategy, n, seed,
                                    gws_label, c))
+            if refine:
+                _refine(results[-1], index, problem, t, points, options.f_max, max_aperture, min_spacing, boxes,
+                        allowed is not None, nthreads)
             results[-1].wrench_options = {"cone_edges": options.cone_edges, "f_max": options.f_max,
                                           "torque_scale": float(rho), "external_wrench": w_ext,
                                           "neighbors": neighbors}
     if len(results) == 1 and not isinstance(mu, (list, tuple, np.ndarray)) and grasp != "both":
         return results[0]
     return results
+
+
+def _has_mesh(obj):
+    return getattr(obj, "vertices", None) is not None and getattr(obj, "faces", None) is not None
+
+
+def _surface_index(obj):
+    v, f = getattr(obj, "vertices", None), getattr(obj, "faces", None)
+    if v is None or f is None:
+        raise ValueError("refine: needs the object's mesh (obj.vertices and obj.faces, what "
+                         f"load_object returns), got {type(obj).__name__} without them")
+    return _core.SurfaceIndex(np.ascontiguousarray(v, dtype=np.float64),
+                              np.ascontiguousarray(f, dtype=np.int32))
+
+
+def _refine(res, index, problem, grasp, points, f_max, max_aperture, min_spacing, boxes, masked, threads):
+    """Refines res.best over the GGL's best rows on the mesh (in place: res.best, res.refinement)."""
+    import time
+
+    t0 = time.perf_counter()
+    unrefined = res.best
+    if unrefined is None:
+        res.refinement = Refinement(refined=False, skipped="no grasp found", unrefined=None)
+        return
+    if masked:
+        res.refinement = Refinement(refined=False, unrefined=unrefined,
+                                    skipped="a sample-mask constraint (exclude as a mask) cannot be "
+                                            "checked off the sample")
+        return
+    rows = np.nonzero(res.ggl.force_closure)[0][:REFINE_ROWS]
+    if len(rows) == 0:
+        p, q = unrefined.points[None], unrefined.normals[None]
+    else:
+        p, q = res.ggl.points[rows], res.ggl.normals[rows]
+    size = float(np.linalg.norm(points.max(axis=0) - points.min(axis=0)))
+    out = _core.refine_grasps(index, problem,
+                              _core.GraspType.Power if grasp == "power" else _core.GraspType.Precision,
+                              np.ascontiguousarray(p, dtype=float), np.ascontiguousarray(q, dtype=float),
+                              max_aperture, min_spacing, boxes, size,
+                              max_evaluations=REFINE_EVALUATIONS, threads=threads)
+    key = "epsilon" if grasp == "power" else "precision"
+    best, best_row = unrefined.quality, None
+    for r, g in enumerate(out):
+        qd = g["quality"]
+        if not (g["improved"] and qd["force_closure"] and qd["external_ok"]):
+            continue
+        v = float(qd[key])
+        if (v > best * (1 + 1e-12)) if grasp == "power" else (v < best * (1 - 1e-12)):
+            best, best_row = v, r
+    res.refinement = Refinement(refined=best_row is not None, skipped=None, unrefined=unrefined,
+                                grasps=len(out), row=None if best_row is None else (int(rows[best_row]) if len(rows) else 0),
+                                moves=int(sum(g["moves"] for g in out)),
+                                evaluations=int(sum(g["evaluations"] for g in out)))
+    if best_row is not None:
+        g = out[best_row]
+        pts = np.asarray(g["points"], dtype=float)
+        nrm = np.asarray(g["normals"], dtype=float)
+        d2 = ((pts[:, None, :] - points[None, :, :]) ** 2).sum(axis=2)
+        qd = g["quality"]
+        res.best = Grasp(indices=np.argmin(d2, axis=1).astype(np.int64), points=pts, normals=nrm,
+                         forces=f_max * nrm, quality=float(qd[key]), force_closure=bool(qd["force_closure"]),
+                         epsilon=float(qd["epsilon"]), precision=float(qd["precision"]),
+                         rank=int(qd["rank"]),
+                         weakest_direction=np.asarray(qd["weakest_direction"], dtype=float),
+                         refined=True)
+    res.refinement.seconds = time.perf_counter() - t0
 
 
 def _result(raw, points, normals, f_max, mu, grasp, strategy, n, seed, gws, constraints):

@@ -27,7 +27,8 @@ def obj():
 
 @pytest.fixture(scope="module")
 def results(obj):
-    return grasp_tool.optimize(obj, grasp="both", budget=3000, seed=1, threads=1)
+    # The seed of result_json's run: the same (refined) targets.
+    return grasp_tool.optimize(obj, grasp="both", budget=3000, seed=3, threads=1)
 
 
 @pytest.fixture(scope="module")

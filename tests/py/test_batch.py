@@ -46,6 +46,8 @@ def comparable(results: list) -> list:
         r = json.loads(json.dumps(r))
         for key in ("seconds", "threads", "time_limited"):
             r["stats"].pop(key, None)
+        if r.get("refinement"):
+            r["refinement"].pop("seconds", None)
         out.append(r)
     return out
 

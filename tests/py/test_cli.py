@@ -235,7 +235,11 @@ def test_optimize_json_matches_the_api(json_run):
                                   constraints={"min_spacing": spacing or 0.0}, budget={"evaluations": 3000})
         assert e["found"] and res.best.force_closure
         assert e["quality"]["value"] == float(res.best.quality)
-        assert [c["index"] for c in e["contacts"]] == [int(i) for i in res.best.indices]
+        if res.best.refined:  # a refined grasp's contacts are mesh points: no sample index
+            assert all("index" not in c for c in e["contacts"])
+            assert e["refinement"]["nearest_samples"] == [int(i) for i in res.best.indices]
+        else:
+            assert [c["index"] for c in e["contacts"]] == [int(i) for i in res.best.indices]
         for c, p, n in zip(e["contacts"], res.best.points, res.best.normals):
             assert c["position"] == [float(x) for x in p] and c["normal"] == [float(x) for x in n]
         assert e["stats"]["evaluations"] == int(res.stats.evaluations)

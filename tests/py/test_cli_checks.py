@@ -187,8 +187,9 @@ def test_precision_grasps_get_a_fingers_width_by_default(tmp_path):
                               constraints={"min_spacing": 0.01}, budget={"evaluations": 3000})
     assert e["quality"]["value"] == float(res.best.quality)
     # --min-spacing 0: the paper's measure, which pulls the contacts together; a warning says so.
+    # (The sample's grasp: the surface refinement may move the contacts apart.)
     result = invoke(["optimize", "--object", "screwdriver", "--grasp", "precision", "--min-spacing", "0",
-                     "--out", str(tmp_path / "b"), "--no-visuals", "--format", "json", *FAST])
+                     "--out", str(tmp_path / "b"), "--no-visuals", "--format", "json", "--no-refine", *FAST])
     assert result.exit_code == 0, result.output
     (e,) = json.loads(result.stdout)["results"]
     closest = min(pair_distances([c["position"] for c in e["contacts"]]))
@@ -197,7 +198,8 @@ def test_precision_grasps_get_a_fingers_width_by_default(tmp_path):
     assert line.startswith("grasp-tool: warning: precision grasp") and "closer than a finger's width" in line
     assert e["warnings"] and f"{closest * 1000:.3g} mm apart" in e["warnings"][0]
     # The library's own default is unchanged (no spacing).
-    free = grasp_tool.optimize(obj, contacts=3, mu=0.5, grasp="precision", seed=3, budget={"evaluations": 3000})
+    free = grasp_tool.optimize(obj, contacts=3, mu=0.5, grasp="precision", seed=3, budget={"evaluations": 3000},
+                               refine=False)
     assert e["quality"]["value"] == float(free.best.quality)
 
 

@@ -42,7 +42,7 @@ def hammer():
 @pytest.fixture(scope="module")
 def hammer_power(hammer):
     """The hammer's power optimum at mu 0.5 (one search shared by the tests)."""
-    return gt.optimize(hammer, mu=0.5, seed=1, budget=3000, threads=2)
+    return gt.optimize(hammer, mu=0.5, seed=1, budget=3000, threads=2, refine=False)
 
 
 @pytest.fixture(scope="module")
@@ -56,7 +56,7 @@ def test_random_choices_meet_the_guarantee_by_qhull(which, grasp, mu, request):
     obj = request.getfixturevalue(which)
     # A precision optimum sits at the edge of force closure, so its regions are often just the
     # contacts; the power optimum ranked as a precision grasp has room and tests the ceiling.
-    res = gt.optimize(obj, mu=mu, grasp="power", seed=2, budget=3000, threads=2)
+    res = gt.optimize(obj, mu=mu, grasp="power", seed=2, budget=3000, threads=2, refine=False)
     cr = gt.contact_regions(obj, res, fraction=0.5, grasp_type=grasp)
     assert cr.grasp == grasp and cr.mu == mu
     assert [r.contact for r in cr.regions] == list(res.best.indices)
@@ -76,7 +76,7 @@ def test_random_choices_meet_the_guarantee_by_qhull(which, grasp, mu, request):
 
 
 def test_precision_optimum_regions_meet_the_guarantee(scan):
-    res = gt.optimize(scan, mu=0.5, grasp="precision", seed=1, budget=3000, threads=2)
+    res = gt.optimize(scan, mu=0.5, grasp="precision", seed=1, budget=3000, threads=2, refine=False)
     cr = gt.contact_regions(scan, res, fraction=0.8)
     rng = np.random.default_rng(1)
     for _ in range(100):
@@ -115,7 +115,7 @@ def test_hausdorff_baseline_is_inside_the_zones(hammer, hammer_power):
 
 
 def test_the_accepted_grasp_forms_agree(hammer, tmp_path):
-    res = gt.optimize(hammer, mu=0.3, grasp="power", seed=1, budget=3000, threads=2)
+    res = gt.optimize(hammer, mu=0.3, grasp="power", seed=1, budget=3000, threads=2, refine=False)
     ref = gt.contact_regions(hammer, res, fraction=0.6)
     entry = json.loads(json.dumps({"grasp": "power", "mu": 0.3, "found": True,
                                    "contacts": [{"index": int(i)} for i in res.best.indices]}))
@@ -237,6 +237,6 @@ def test_assist_suggestions_say_whether_each_finger_is_in_its_region(hammer, ham
     # Without regions the field is None; regions of another grasp are refused.
     plain = gt.AssistSession(hammer, hammer_power).update(target, [1.0, 1.0, 1.0])
     assert all(s.in_region is None for s in plain.suggestions)
-    other = gt.optimize(hammer, budget=300, seed=5, grasp="precision")
+    other = gt.optimize(hammer, budget=300, seed=5, grasp="precision", refine=False)
     with pytest.raises(ValueError, match="regions"):
         gt.AssistSession(hammer, hammer_power, regions=gt.contact_regions(hammer, other, fraction=0.5))

@@ -34,25 +34,29 @@ def sphere(k=60, r=0.05):
                            center_of_mass=np.zeros(3), radius=r, mass=0.1)
 
 
-def check_grasp(obj, res, *, mu, aperture=np.inf, spacing=0.0, excluded=None):
-    """Re-evaluates every returned grasp with grasp_quality and checks the constraints here."""
+def check_grasp(obj, res, *, mu, aperture=np.inf, spacing=0.0, excluded=None, boxes=()):
+    """Re-evaluates every returned grasp with grasp_quality and checks the constraints here
+    (a refined best, docs/search.md "Surface refinement", by its mesh points and normals)."""
     rows = [(res.best.indices, res.best.quality)] + list(zip(res.ggl.indices, res.ggl.quality))
-    for idx, quality in rows:
+    for k, (idx, quality) in enumerate(rows):
         assert len(set(idx.tolist())) == len(idx)
-        p = obj.samples.points[idx]
-        q = gt.grasp_quality(p, obj.samples.normals[idx], mu=mu, torque_scale=obj.radius,
-                             center=obj.center_of_mass)
+        refined = k == 0 and res.best.refined
+        p = res.best.points if refined else obj.samples.points[idx]
+        nrm = res.best.normals if refined else obj.samples.normals[idx]
+        q = gt.grasp_quality(p, nrm, mu=mu, torque_scale=obj.radius, center=obj.center_of_mass)
         assert q.force_closure
         value = q.epsilon if res.grasp == "power" else q.precision
         assert value == pytest.approx(quality, rel=1e-9, abs=1e-12)
         d = np.linalg.norm(p[:, None] - p[None], axis=2)[np.triu_indices(len(idx), 1)]
         assert np.all(d <= aperture) and np.all(d >= spacing)
-        if excluded is not None:
+        if excluded is not None and not refined:
             assert not np.any(excluded[idx])
+        for lo, hi in boxes:
+            assert not np.any(np.all((p >= lo) & (p <= hi), axis=1))
 
 
 def test_result_shape_and_arrays(hammer_small):
-    res = gt.optimize(hammer_small, contacts=3, mu=0.5, budget=600, seed=2)
+    res = gt.optimize(hammer_small, contacts=3, mu=0.5, budget=600, seed=2, refine=False)
     b = res.best
     assert b is not None and b.force_closure and res.found
     assert b.indices.shape == (3,) and b.points.shape == (3, 3) and b.normals.shape == (3, 3)
@@ -114,7 +118,8 @@ def test_constraints_are_respected(hammer_small):
             res = gt.optimize(hammer_small, grasp=grasp, strategy=strategy, budget=600, seed=0,
                               constraints=cons)
             assert res.found
-            check_grasp(hammer_small, res, mu=0.5, aperture=0.12, spacing=0.01, excluded=excluded)
+            check_grasp(hammer_small, res, mu=0.5, aperture=0.12, spacing=0.01, excluded=excluded,
+                        boxes=[box])
     mask = np.zeros(len(pts), dtype=bool)
     mask[::2] = True
     res = gt.optimize(hammer_small, budget=500, constraints=Constraints(exclude=mask))

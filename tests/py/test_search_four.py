@@ -24,7 +24,7 @@ def test_default_budget_and_triple_share():
 
 def test_seeded_result_matches_an_independent_hull():
     obj = gt.load_object(YCB / "048_hammer.stl", samples=300, seed=0)
-    r = gt.optimize(obj, contacts=4, mu=0.3, seed=0, threads=2, triple_share=0.4)
+    r = gt.optimize(obj, contacts=4, mu=0.3, seed=0, threads=2, triple_share=0.4, refine=False)
     assert r.found and len(set(r.best.indices.tolist())) == 4
     q = gt.evaluate_grasps(obj.samples.points, obj.samples.normals, r.best.indices[None, :], mu=0.3,
                            torque_scale=obj.radius, center=obj.center_of_mass)

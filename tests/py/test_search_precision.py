@@ -44,7 +44,7 @@ def test_default_precision_equals_the_brute_force_optimum(name, samples, mu):
     fc, measure = reference(obj, triple, mu)
     assert fc and measure == pytest.approx(best, rel=1e-9)
     for seed in range(2):
-        r = gt.optimize(obj, contacts=3, mu=mu, grasp="precision", seed=seed, threads=2)
+        r = gt.optimize(obj, contacts=3, mu=mu, grasp="precision", seed=seed, threads=2, refine=False)
         assert r.best.quality == pytest.approx(best, rel=1e-12)
         fc, measure = reference(obj, r.best.indices, mu)
         assert fc and measure == pytest.approx(r.best.quality, rel=1e-9)
@@ -55,9 +55,9 @@ def test_ycb_hammer_at_mu_0_1_default_is_within_half_a_percent_of_the_best_known
     # 0-8 force-closure grasps per seed; seeds 0-4 gave 20.9% worse, none, 0%, 0.79% worse, none.
     obj = gt.load_object(YCB / "048_hammer.stl", samples=2000, seed=0)
     mu = 0.1
-    runs = [gt.optimize(obj, contacts=3, mu=mu, grasp="precision", seed=seed, threads=2)
+    runs = [gt.optimize(obj, contacts=3, mu=mu, grasp="precision", seed=seed, threads=2, refine=False)
             for seed in range(2)]
-    long_former = gt.optimize(obj, contacts=3, mu=mu, grasp="precision", seed=100, threads=2,
+    long_former = gt.optimize(obj, contacts=3, mu=mu, grasp="precision", seed=100, threads=2, refine=False,
                               budget=40000, precision_share=0)
     assert all(r.found for r in runs) and long_former.found
     best = min([r.best.quality for r in runs] + [long_former.best.quality])
