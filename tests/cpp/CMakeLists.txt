@@ -46,6 +46,9 @@ grasp_tool_add_test(test_search test_search.cpp)
 # Precision seeding (issue 17)
 grasp_tool_add_test(test_search_precision test_search_precision.cpp)
 
+# Surface refinement of the search's best grasps (issue 17)
+grasp_tool_add_test(test_refine test_refine.cpp)
+
 # Live assistance (issue 12)
 grasp_tool_add_test(test_assist test_assist.cpp)
 # The hot-path entries with the malloc-seeing counter (issue 18)
