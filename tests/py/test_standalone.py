@@ -128,7 +128,10 @@ def test_result_json_round_trips_through_read_grasps(hammer_in_mm, tmp_path):
     (spec,) = gt.read_grasps(out / "result.json")
     row = doc["results"][0]
     np.testing.assert_allclose(spec.points, [c["position"] for c in row["contacts"]])
-    assert spec.indices.tolist() == [c["index"] for c in row["contacts"]]
+    if row.get("refinement", {}).get("refined"):  # mesh points (docs/search.md, "Surface refinement")
+        assert spec.indices is None and all("index" not in c for c in row["contacts"])
+    else:
+        assert spec.indices.tolist() == [c["index"] for c in row["contacts"]]
     assert spec.target == row["quality"]["value"] and spec.object["sha256"] == doc["object"]["sha256"]
     # A version 1 file (no position_file, nor the results' f_max, min_spacing and warnings of
     # version 2) is still read.
@@ -137,6 +140,7 @@ def test_result_json_round_trips_through_read_grasps(hammer_in_mm, tmp_path):
     for r in old["results"]:
         for key in ("f_max", "min_spacing", "warnings"):
             del r[key]
+        r.pop("refinement", None)  # (version 1 had no refinement)
         for c in r["contacts"]:
             del c["position_file"]
     (tmp_path / "old.json").write_text(json.dumps(old))
