@@ -299,9 +299,10 @@ void AssistSession::score(const Eigen::Ref<const Eigen::MatrixXd>& forces, bool 
       b.placement.positions.col(c) = f.points.col(contact_fingers_[static_cast<std::size_t>(c)]);
       b.placement.normals.col(c) = f.normals.col(contact_fingers_[static_cast<std::size_t>(c)]);
     }
-    detail::start_simplex_hint(b.ws, detail::SimplexHint::Remember);  // for the trials and measured
-    evaluate_contacts(b.placement, wrench_options_, b.ws, b.placement_q);
-    detail::start_simplex_hint(b.ws, detail::SimplexHint::None);
+    {
+      const detail::ScopedHints hints(b.ws, false, detail::SimplexHint::Remember);  // for the trials and measured
+      evaluate_contacts(b.placement, wrench_options_, b.ws, b.placement_q);
+    }
     placement = b.placement_q.quality;
     suggest_directions(k);  // uses b.ws's wrenches before anything else overwrites them
   }
@@ -333,11 +334,11 @@ void AssistSession::score(const Eigen::Ref<const Eigen::MatrixXd>& forces, bool 
     }
     // The placement's contacts with other positive forces: the same force closure, so the
     // cheap rejection tests could not reject.
-    detail::expect_force_closure(b.ws, kp == k && placement.force_closure);
-    if (kp == k && placement.force_closure) detail::start_simplex_hint(b.ws, detail::SimplexHint::Reuse);
-    evaluate_contacts(c, wrench_options_, b.ws, b.measured_q);
-    detail::expect_force_closure(b.ws, false);
-    detail::start_simplex_hint(b.ws, detail::SimplexHint::None);
+    {
+      const bool same = kp == k && placement.force_closure;
+      const detail::ScopedHints hints(b.ws, same, same ? detail::SimplexHint::Reuse : detail::SimplexHint::None);
+      evaluate_contacts(c, wrench_options_, b.ws, b.measured_q);
+    }
     measured = b.measured_q.quality;
     for (int q = 0; q < kp; ++q)
       if (b.measured_q.slipping[static_cast<std::size_t>(q)]) f.slipping[static_cast<std::size_t>(pushing_[static_cast<std::size_t>(q)])] = 1;
@@ -424,11 +425,11 @@ void AssistSession::suggest_directions(int k) {
       const SurfacePoint sp = index_.nearest(f.points.col(i) + step * dir);
       b.trial.positions.col(c) = sp.point;
       b.trial.normals.col(c) = sp.normal;
-      detail::expect_force_closure(b.ws, true);  // a small move of a force-closure grasp
-      detail::start_simplex_hint(b.ws, detail::SimplexHint::Reuse);
-      evaluate_contacts(b.trial, wrench_options_, b.ws, b.trial_q);
-      detail::expect_force_closure(b.ws, false);
-      detail::start_simplex_hint(b.ws, detail::SimplexHint::None);
+      {
+        // A small move of a force-closure grasp.
+        const detail::ScopedHints hints(b.ws, true, detail::SimplexHint::Reuse);
+        evaluate_contacts(b.trial, wrench_options_, b.ws, b.trial_q);
+      }
       const double gain = improvement(q, b.trial_q.quality, o.grasp);
       if (gain > 0) {
         s.direction = dir;

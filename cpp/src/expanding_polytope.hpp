@@ -149,6 +149,8 @@ class ExpandingPolytope {
   void simplex_facets() {
     for (int k = 0; k < 7; ++k) {
       Facet f;
+      f.u.setZero();  // the planes come after (simplex_planes(), plane())
+      f.a.setZero();
       int slot = 0;
       for (int j = 0; j < 7; ++j)
         if (j != k) {

@@ -283,7 +283,7 @@ void certify_outside(const WrenchMatrix& prim, int n, int m, bool minkowski, con
   // Otherwise the origin is (numerically) in the affine hull of at most 6 corral points,
   // usually on the boundary of W. Any unit u bounds eps <= h(u) = max_p u.p, so
   // h(u) <= tol / 2 certifies "not force closure" (the full hull finds min b <= h(u) < tol).
-  Wrench p_plus, p_minus;
+  Wrench p_plus = Wrench::Zero(), p_minus = Wrench::Zero();  // set by every support call
   auto certified_by = [&](const Wrench& u) {
     const double h_plus = -full(-u, p_plus);    // max_p u.p
     const double h_minus = -full(u, p_minus);  // max_p (-u).p

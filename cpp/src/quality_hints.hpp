@@ -14,17 +14,39 @@ void expect_force_closure(GraspWorkspace& ws, bool expect);
 
 enum class SimplexHint {
   None,
-  Remember,  ///< remember the columns of the simplex the 6-D test ends with
-  Reuse,     ///< start from the remembered columns' simplex when it still fits
+  Remember,  ///< remember the columns of the weakest facet (and an apex) and of the 6-D test's simplex
+  Reuse,     ///< start from the remembered columns' simplices when one still fits
 };
 
-/// Reuse: an evaluation with `ws` (L1, no external wrench, no volume) first tries to start
-/// the expanding polytope from the simplex made of the same primitive-wrench columns as the
-/// last evaluation under Remember found: for grasps that differ little from that one (one
-/// contact moved a little, or the same contacts with other forces), whose simplex then
-/// still has the origin inside, which saves the 6-D test. Any simplex of the grasp's
-/// wrenches around the origin is a valid start, so the answers are the same; when the
-/// simplex no longer has the origin strictly inside, the evaluation goes the usual way.
+/// Remember: a force-closure evaluation with `ws` (L1, no external wrench, no volume) keeps
+/// the primitive-wrench columns of two simplices around the origin: the weakest facet its
+/// expanding polytope ended on plus the column behind it whose ray meets it most centrally,
+/// and the simplex its 6-D test ended with. Reuse: a later evaluation first tries to start
+/// the expanding polytope from the facet's simplex made of the same columns (which ends in a
+/// few steps when the weakest facet barely moved), then from the 6-D test's (which saves
+/// that test): for grasps that differ little from the remembered one (one contact moved a
+/// little, or the same contacts with other forces). Any simplex of the grasp's wrenches
+/// around the origin is a valid start, so the answers are the same; when neither has the
+/// origin strictly inside any more, the evaluation goes the usual way.
 void start_simplex_hint(GraspWorkspace& ws, SimplexHint hint);
+
+/// Both hints set on `ws` for one scope and cleared when it ends (an evaluation that throws
+/// included), so that no later evaluation with `ws` inherits them.
+class ScopedHints {
+ public:
+  ScopedHints(GraspWorkspace& ws, bool expect_fc, SimplexHint hint) : ws_(ws) {
+    expect_force_closure(ws_, expect_fc);
+    start_simplex_hint(ws_, hint);
+  }
+  ~ScopedHints() {
+    expect_force_closure(ws_, false);
+    start_simplex_hint(ws_, SimplexHint::None);
+  }
+  ScopedHints(const ScopedHints&) = delete;
+  ScopedHints& operator=(const ScopedHints&) = delete;
+
+ private:
+  GraspWorkspace& ws_;
+};
 
 }  // namespace grasp_tool::detail

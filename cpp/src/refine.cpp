@@ -136,9 +136,8 @@ class Refiner {
     contacts_.normals = N;
     // A small move of a force-closure grasp: the cheap 3-D rejections cannot reject it
     // (the answers are the same either way, quality_hints.hpp).
-    detail::expect_force_closure(ws_, near_fc);
+    const detail::ScopedHints hints(ws_, near_fc, detail::SimplexHint::None);
     evaluate_contacts(contacts_, wrench_, ws_, out_);
-    detail::expect_force_closure(ws_, false);
     return out_.quality;
   }
 
