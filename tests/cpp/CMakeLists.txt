@@ -57,11 +57,11 @@ grasp_tool_add_test(test_allocations test_allocations.cpp)
 grasp_tool_add_test(test_assist_threads test_assist_threads.cpp)
 # Contact regions (issue 20)
 grasp_tool_add_test(test_contact_regions test_contact_regions.cpp)
-# Search internals (issue 17): the private headers of cpp/src, one test per file. They call
+# Search internals (issue 17) and the evaluation hints: the private headers of cpp/src, one test per file. They call
 # private functions, which a shared library does not export (hidden visibility): the static
 # build runs them.
 if(NOT BUILD_SHARED_LIBS)
-  foreach(t test_search_directions test_search_pairs test_search_local test_search_certificate test_knn_grid)
+  foreach(t test_search_directions test_search_pairs test_search_local test_search_certificate test_knn_grid test_quality_hints)
     grasp_tool_add_test(${t} ${t}.cpp)
     target_include_directories(${t} PRIVATE ${PROJECT_SOURCE_DIR}/cpp/src)
   endforeach()
