@@ -21,8 +21,10 @@
 #include <vector>
 
 #include "malloc_counter.hpp"  // sees malloc too: Eigen allocates with it
+#include "contacts_for_tests.hpp"
 
 using namespace grasp_tool;
+using grasp_tool::testing::make_contacts;
 
 namespace {
 
@@ -105,14 +107,6 @@ WrenchSpaceOptions options_for(const Sample& s) {
   o.torque_scale = s.radius;
   o.center = s.center;
   return o;
-}
-
-Contacts make_contacts(const Eigen::Matrix3Xd& p, const Eigen::Matrix3Xd& n, double mu) {
-  Contacts c;
-  c.positions = p;
-  c.normals = n;
-  c.mu = Eigen::VectorXd::Constant(1, mu);
-  return c;
 }
 
 /// Random contacts on the cube [-1, 1]^3: a random face, a random point on it.

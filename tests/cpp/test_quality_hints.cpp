@@ -5,21 +5,15 @@
 
 #include "grasp_tool/quality.hpp"
 #include "quality_hints.hpp"
+#include "contacts_for_tests.hpp"
 
 #include <cmath>
 #include <stdexcept>
 
 using namespace grasp_tool;
+using grasp_tool::testing::make_contacts;
 
 namespace {
-
-Contacts make_contacts(const Eigen::Matrix3Xd& p, const Eigen::Matrix3Xd& n, double mu) {
-  Contacts c;
-  c.positions = p;
-  c.normals = n;
-  c.mu = Eigen::VectorXd::Constant(1, mu);
-  return c;
-}
 
 /// Three contacts on the top face of the cube [-1, 1]^3, pushing down: every force has a
 /// negative z part, so the force test rejects it (full rank: the torques differ).
