@@ -26,7 +26,11 @@ Rows, per object and mu, each with --seeds seeds of the default strategy (its de
   4000; with --before also --seeds runs of the former search at its budget of 4000, reported
   beside the default).
 Reported: the mean's and the worst seed's gap to the best known (relative; positive = worse),
-CV (std / mean) and the median wall time of a run on --threads threads. --write puts the table
+CV (std / mean) and the median wall time of a run on --threads threads, of the search over the
+sample (each run's best before the surface refinement: the certificate bounds that, and the
+issue's targets are on it); beside it the refined result (what optimize returns) against the
+best refined run of the row (before 2026-12-22 14:00 the table compared refined runs with the
+certificate's optimum over the sample, which mixed the two). --write puts the table
 into docs/benchmarks.md (one block per part and row kind).
 """
 from __future__ import annotations
@@ -94,21 +98,48 @@ def run(obj, contacts, grasp, mu, seed, threads, budget=None, **kw):
     return r, time.perf_counter() - t0
 
 
+def qualities(r):
+    """(over the sample, refined): the search's best over the sample (before the surface
+    refinement) and what optimize returns (refined on the mesh when the refinement won)."""
+    if not r.found:
+        return None, None
+    ref = r.refinement
+    sample = ref.unrefined.quality if ref is not None and ref.unrefined is not None else r.best.quality
+    return sample, r.best.quality
+
+
+def gap_stats(qs, best, sign, seeds):
+    """Mean and worst relative gap to best (positive = worse) and CV of one row's runs."""
+    q = np.array(qs, dtype=float)
+    gaps = sign * (best - q) / abs(best)
+    return {"mean_gap": float(gaps.mean()) if len(qs) == seeds else 1.0,
+            "worst_gap": float(gaps.max()) if len(qs) == seeds else 1.0,
+            "cv": float(q.std(ddof=1) / abs(q.mean())) if len(q) > 1 else 0.0}
+
+
 def row(entry, obj, kind, mu, a):
+    """One row. The issue's targets are on the search over the sample: its best before the
+    surface refinement, against the best known over the same sample (the certificate's
+    optimum where it completes). What optimize returns (refined on the mesh) is reported
+    beside, against the best refined result of the row's runs: a refined grasp lies off the
+    sample, so no certificate over the sample bounds it."""
     contacts, grasp = ROWS[kind]
     sign = 1.0 if grasp == "power" else -1.0  # larger sign * quality is better
     runs = []
     for seed in range(a.seeds):
         r, wall = run(obj, contacts, grasp, mu, seed, a.threads)
-        runs.append({"quality": r.best.quality if r.found else None, "seconds": wall,
+        sq, rq = qualities(r)
+        runs.append({"quality": sq, "refined": rq, "seconds": wall,
                      "evaluations": r.stats.evaluations})
     qs = [x["quality"] for x in runs if x["quality"] is not None]
+    rqs = [x["refined"] for x in runs if x["refined"] is not None]
     before = []
     if kind == "precision3" and a.before:  # the search before issue 17's precision seeding
         for seed in range(a.seeds):
             r, wall = run(obj, contacts, grasp, mu, seed, a.threads, budget=4000, precision_share=0)
-            before.append({"quality": r.best.quality if r.found else None, "seconds": wall})
+            before.append({"quality": qualities(r)[0], "seconds": wall})
     source, extra = "runs", [x["quality"] for x in before if x["quality"] is not None]
+    certified = None
     if kind == "power3":
         r, wall = run(obj, contacts, grasp, mu, 0, a.threads, certify=True,
                       certify_seconds=a.certify_seconds)
@@ -117,50 +148,60 @@ def row(entry, obj, kind, mu, a):
             extra.append(r.best.quality)
         if c.complete:
             source = f"certificate ({c.seconds:.1f} s)"
-    if not source.startswith("certificate") and not (kind == "precision3" and not a.long_precision):
+            certified = r.best.quality if r.found else None
+    if certified is None and not (kind == "precision3" and not a.long_precision):
         budget = DEFAULT_BUDGET[kind] or runs[0]["evaluations"]
         r, wall = run(obj, contacts, grasp, mu, 1000, a.threads, budget=a.long_factor * budget)
-        if r.found:
-            extra.append(r.best.quality)
+        sq, _ = qualities(r)
+        if sq is not None:
+            extra.append(sq)
         source = f"best of runs + {a.long_factor}x run" if source == "runs" else source
     if kind == "precision3":  # a long run of the former search (random seeding)
         r, wall = run(obj, contacts, grasp, mu, 1001, a.threads, budget=a.long_factor * 4000,
                       precision_share=0)
-        if r.found:
-            extra.append(r.best.quality)
+        sq, _ = qualities(r)
+        if sq is not None:
+            extra.append(sq)
         source = ("best of runs + " + (f"{a.long_factor}x default run + " if a.long_precision else "")
                   + f"{a.long_factor}x4000 run of the former search")
-    every = qs + extra
     out = {"object": entry[0], "kind": kind, "mu": mu, "runs": runs, "source": source,
            "load": os.getloadavg()[0]}
+    every = qs + extra
     if not every:
         out["best_known"] = None
         return out
-    best = max(every, key=lambda q: sign * q)
-    if source.startswith("certificate"):
-        best = extra[-1] if sign * extra[-1] >= sign * best else best  # a run cannot beat it
-    q = np.array(qs, dtype=float)
-    gaps = sign * (best - q) / abs(best)
-    out.update({"best_known": best, "found": len(qs), "mean_gap": float(gaps.mean()) if len(qs) == a.seeds else 1.0,
-                "worst_gap": float(gaps.max()) if len(qs) == a.seeds else 1.0,
-                "cv": float(q.std(ddof=1) / abs(q.mean())) if len(q) > 1 else 0.0,
+    # The certificate's optimum is the best over the sample: no run can beat it (a run that
+    # did would be a bug, and would show as a negative gap).
+    best = certified if certified is not None else max(every, key=lambda q: sign * q)
+    out.update({"best_known": best, "found": len(qs), **gap_stats(qs, best, sign, a.seeds),
                 "seconds": float(statistics.median(x["seconds"] for x in runs)),
                 "evaluations": float(np.mean([x["evaluations"] for x in runs]))})
-    qb = np.array([x["quality"] for x in before if x["quality"] is not None], dtype=float)
-    if len(qb):
-        gb = sign * (best - qb) / abs(best)
-        out["before"] = {"mean_gap": float(gb.mean()) if len(qb) == a.seeds else 1.0,
-                         "worst_gap": float(gb.max()) if len(qb) == a.seeds else 1.0,
-                         "cv": float(qb.std(ddof=1) / abs(qb.mean())) if len(qb) > 1 else 0.0,
+    if rqs:
+        rbest = max(rqs + [best], key=lambda q: sign * q)
+        out["refined"] = {"best": rbest, **gap_stats(rqs, rbest, sign, a.seeds)}
+    qb = [x["quality"] for x in before if x["quality"] is not None]
+    if qb:
+        out["before"] = {**gap_stats(qb, best, sign, a.seeds),
                          "seconds": float(statistics.median(x["seconds"] for x in before))}
     return out
+
+
+def summary(xs, worst_count=False):
+    """Counts and extremes of gap_stats() dicts: how many rows meet the targets."""
+    text = (f"mean within 1%: {sum(x['mean_gap'] <= 0.01 for x in xs)}/{len(xs)}, CV at most 1%: "
+            f"{sum(x['cv'] <= 0.01 for x in xs)}/{len(xs)}")
+    if worst_count:
+        text += f", worst seed within 3%: {sum(x['worst_gap'] <= 0.03 for x in xs)}/{len(xs)}"
+    return (text + f"; worst mean gap {100 * max(x['mean_gap'] for x in xs):.2f}%, worst seed "
+            f"{100 * max(x['worst_gap'] for x in xs):.2f}%, largest CV {100 * max(x['cv'] for x in xs):.2f}%")
 
 
 def table(rows, kind):
     with_before = any("before" in r for r in rows)
     lines = ["| object | mu | best known | from | mean gap | worst seed | CV | median s | evals | load |"
+             " refined: best | mean gap | worst | CV |"
              + (" before: mean gap | worst | CV | median s |" if with_before else ""),
-             "|---|---|---|---|---|---|---|---|---|---|" + ("---|---|---|---|" if with_before else "")]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|" + ("---|---|---|---|" if with_before else "")]
     for r in rows:
         if r.get("best_known") is None:
             lines.append(f"| {r['object']} | {r['mu']:g} | none found | | | | | | | {r['load']:.1f} |")
@@ -168,6 +209,9 @@ def table(rows, kind):
         lines.append(f"| {r['object']} | {r['mu']:g} | {r['best_known']:.5g} | {r['source']} | "
                      f"{100 * r['mean_gap']:.2f}% | {100 * r['worst_gap']:.2f}% | {100 * r['cv']:.2f}% | "
                      f"{r['seconds']:.2f} | {r['evaluations']:.0f} | {r['load']:.1f} |"
+                     + (f" {r['refined']['best']:.5g} | {100 * r['refined']['mean_gap']:.2f}% | "
+                        f"{100 * r['refined']['worst_gap']:.2f}% | {100 * r['refined']['cv']:.2f}% |"
+                        if "refined" in r else " | | | |")
                      + (f" {100 * r['before']['mean_gap']:.2f}% | {100 * r['before']['worst_gap']:.2f}% | "
                         f"{100 * r['before']['cv']:.2f}% | {r['before']['seconds']:.2f} |"
                         if "before" in r else ""))
@@ -182,17 +226,16 @@ def table(rows, kind):
                     f"worst seed {100 * max(r['worst_gap'] for r in done):.2f}%, "
                     f"largest CV {100 * max(r['cv'] for r in done):.2f}%, median of the median "
                     f"times {statistics.median(r['seconds'] for r in done):.2f} s.")
-        lines += ["", "Targets met: " + targets]
+        lines += ["", "Targets met (the search over the sample): " + targets]
+        rf = [r["refined"] for r in done if "refined" in r]
+        if rf:
+            lines += ["", "Refined (what optimize returns, against the best refined run of its row): "
+                          + summary(rf, worst_count=True) + "."]
         b = [r["before"] for r in done if "before" in r]
         if b:
-            lines += ["", f"Before (precision_share=0, budget 4000: the search before the precision "
-                          f"seeding), same rows and best known: mean within 1%: "
-                          f"{sum(x['mean_gap'] <= 0.01 for x in b)}/{len(b)}, CV at most 1%: "
-                          f"{sum(x['cv'] <= 0.01 for x in b)}/{len(b)}; worst mean gap "
-                          f"{100 * max(x['mean_gap'] for x in b):.2f}%, worst seed "
-                          f"{100 * max(x['worst_gap'] for x in b):.2f}%, largest CV "
-                          f"{100 * max(x['cv'] for x in b):.2f}%, median of the median times "
-                          f"{statistics.median(x['seconds'] for x in b):.2f} s."]
+            lines += ["", "Before (precision_share=0, budget 4000: the search before the precision "
+                          "seeding), same rows and best known: " + summary(b) + ", median of the median "
+                          f"times {statistics.median(x['seconds'] for x in b):.2f} s."]
     return "\n".join(lines) + "\n"
 
 
@@ -257,7 +300,10 @@ def main(argv=None):
         text = (f"Measured {started:%Y-%m-%d %H:%M} UTC on {info}; load average at the end "
                 f"{os.getloadavg()[0]:.1f}. Command: {command}. {a.part} part, {contacts} contacts, "
                 f"{grasp}, 2000 samples, {a.seeds} seeds per row on {a.threads} threads, the "
-                f"default budget. Gaps relative to the best known (positive = worse). Reference "
+                f"default budget. Gaps relative to the best known over the sample (positive = "
+                f"worse) of each run's best over the sample, before the surface refinement; the "
+                f"refined columns: what optimize returns, against the best refined run of the "
+                f"row. Reference "
                 f"measured in the same run: the built-in screwdriver's demo run (3 contacts, power, "
                 f"mu 0.5, seed 0) took {ref[0]:.2f} s at the start and {ref[1]:.2f} s at the end.\n\n"
                 + table(results[kind], kind))
