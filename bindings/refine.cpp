@@ -76,7 +76,7 @@ py::list run_refine(const SurfaceIndex& index, const GraspProblem& problem, Gras
                     const Array3& points, const Array3& normals, double max_aperture,
                     double min_spacing, const ExcludeBoxes& exclude_boxes, double object_size,
                     double initial_step, double tolerance, int max_evaluations,
-                    bool facet_direction, int threads) {
+                    bool facet_direction, int threads, int restarts) {
   const GraspConstraints c = search_constraints(exclude_boxes, std::nullopt, max_aperture, min_spacing);
   RefineOptions o;
   o.object_size = object_size;
@@ -85,6 +85,7 @@ py::list run_refine(const SurfaceIndex& index, const GraspProblem& problem, Gras
   o.max_evaluations = max_evaluations;
   o.facet_direction = facet_direction;
   o.threads = threads;
+  o.restarts = restarts;
   const std::vector<Eigen::Matrix3Xd> P = grasps_of(points, "points"), N = grasps_of(normals, "normals");
   std::vector<RefinedGrasp> out;
   {
@@ -125,6 +126,7 @@ void bind_refine(py::module_& m) {
         py::arg("exclude_boxes"), py::arg("object_size"), py::arg("initial_step") = d.initial_step,
         py::arg("tolerance") = d.tolerance, py::arg("max_evaluations") = d.max_evaluations,
         py::arg("facet_direction") = d.facet_direction, py::arg("threads") = d.threads,
+        py::arg("restarts") = d.restarts,
         "Refines grasps (R, n, 3) on the mesh (refine.hpp); a list of dicts. Use "
         "grasp_tool.optimize(refine=True).");
 }

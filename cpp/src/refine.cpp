@@ -29,6 +29,9 @@ namespace {
 
 constexpr int kRepeats = 8;  // repeats of a kept move in its direction, at the same step
 constexpr std::uint64_t kSeed = 0x5EED17ull;  // of the joint directions' stream
+// A restart turns the 8 tangent directions (45 degrees apart) by 0.618 (the golden ratio's
+// fraction) of their spacing, so successive restarts do not repeat a pattern.
+constexpr double kRestartTurn = 0.6180339887498949 * 0.7853981633974483;
 
 void check_options(const RefineOptions& o, bool need_size) {
   if (need_size && !(std::isfinite(o.object_size) && o.object_size > 0))
@@ -42,6 +45,7 @@ void check_options(const RefineOptions& o, bool need_size) {
     detail::fail("options.tolerance", "a fraction in (0, initial_step]", o.tolerance);
   if (o.max_evaluations < 1) detail::fail("options.max_evaluations", "an integer >= 1", o.max_evaluations);
   if (o.grasps < 1) detail::fail("options.grasps", "an integer >= 1", o.grasps);
+  if (o.restarts < 0) detail::fail("options.restarts", "an integer >= 0", o.restarts);
 }
 
 /// True when `cand` is better than `cur` for the grasp type (and qualifies).
@@ -76,6 +80,7 @@ class Refiner {
 
   RefinedGrasp run(const Eigen::Matrix3Xd& points, const Eigen::Matrix3Xd& normals) {
     rng_ = kSeed;  // every grasp draws the same stream, whichever thread refines it
+    angle_ = 0.0;
     RefinedGrasp g;
     g.points = points;
     g.normals = normals;
@@ -91,7 +96,19 @@ class Refiner {
     if (!qualifies(g.quality)) return g;  // nothing to improve on: returned unchanged
 
     Eigen::Matrix3Xd trial_p, trial_n;
-    while (step >= tol && g.evaluations < options_.max_evaluations) {
+    int restart = 0;
+    int moves_at_start = 0;
+    for (;;) {
+      if (step < tol) {
+        // Converged at this pattern: restart from a full step with a turned pattern while
+        // the last start moved the grasp.
+        if (restart >= options_.restarts || g.moves == moves_at_start) break;
+        ++restart;
+        moves_at_start = g.moves;
+        step = options_.initial_step * L;
+        angle_ = restart * kRestartTurn;
+      }
+      if (g.evaluations >= options_.max_evaluations) break;
       bool moved = false;
       for (int c = 0; c < n && g.evaluations < options_.max_evaluations; ++c) {
         directions(g, c);
@@ -125,6 +142,7 @@ class Refiner {
       if (!moved && g.evaluations < options_.max_evaluations) moved = joint_moves(g, step, trial_p, trial_n);
       if (!moved) step *= 0.5;
     }
+    angle_ = 0.0;
     g.final_step = step;
     g.improved = g.moves > 0;
     return g;
@@ -234,6 +252,12 @@ class Refiner {
     }
     Eigen::Vector3d t1, t2;
     tangent_basis(nrm, t1, t2);
+    if (angle_ != 0.0) {
+      const double c = std::cos(angle_), sn = std::sin(angle_);
+      const Eigen::Vector3d r1 = c * t1 + sn * t2;
+      t2 = -sn * t1 + c * t2;
+      t1 = r1;
+    }
     const double s = std::sqrt(0.5);
     const Eigen::Vector3d base[8] = {t1, -t1, t2, -t2, s * (t1 + t2), -s * (t1 + t2), s * (t1 - t2), -s * (t1 - t2)};
     for (const Eigen::Vector3d& b : base) dirs_.col(num_dirs_++) = b;
@@ -288,6 +312,7 @@ class Refiner {
   std::vector<double> weights_;
   Eigen::Matrix<double, 3, 9> dirs_;
   int num_dirs_ = 0;
+  double angle_ = 0.0;  // of the single-contact pattern (restarts turn it)
   std::uint64_t rng_ = kSeed;  // the joint directions' stream
 };
 

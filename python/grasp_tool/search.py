@@ -22,9 +22,11 @@ from .quality import DEFAULT_CONE_EDGES, DEFAULT_F_MAX, MAX_THREADS, _options, _
 __all__ = ["optimize", "Constraints", "Grasp", "GraspTable", "SearchStats", "OptimizeResult",
            "Refinement"]
 
-#: GGL rows refined, evaluations per row (docs/search.md, "Surface refinement").
+#: GGL rows refined, evaluations per row, restarts per row (docs/search.md, "Surface
+#: refinement"; the C++ RefineOptions defaults).
 REFINE_ROWS = 4
 REFINE_EVALUATIONS = 1000
+REFINE_RESTARTS = 0
 
 
 def default_refine(strategy: str, certify: bool) -> bool:
@@ -493,7 +495,8 @@ def _refine(res, index, problem, grasp, points, f_max, max_aperture, min_spacing
                               _core.GraspType.Power if grasp == "power" else _core.GraspType.Precision,
                               np.ascontiguousarray(p, dtype=float), np.ascontiguousarray(q, dtype=float),
                               max_aperture, min_spacing, boxes, size,
-                              max_evaluations=REFINE_EVALUATIONS, threads=threads)
+                              max_evaluations=REFINE_EVALUATIONS, restarts=REFINE_RESTARTS,
+                              threads=threads)
     key = "epsilon" if grasp == "power" else "precision"
     best, best_row = unrefined.quality, None
     for r, g in enumerate(out):

@@ -1,7 +1,8 @@
 // Tests of the surface refinement (refine.hpp, refine.cpp): a refined grasp is never worse
 // than its start and the search's best; its contacts lie on the mesh; constraints hold; on a
 // small sample, where the sample's optimum is clearly below the surface's, it raises epsilon
-// by a clear margin; the same result for one and two threads; bad input throws.
+// by a clear margin; restarts only continue a run; the same result for one and two threads;
+// bad input throws.
 #include "grasp_tool/refine.hpp"
 #include "search_test_objects.hpp"
 
@@ -124,6 +125,40 @@ TEST(Refine, SameResultForOneAndTwoThreads) {
   }
 }
 
+TEST(Refine, RestartsContinueTheRunWithoutThem) {
+  // A restart begins only where the run without restarts stopped (its step below the
+  // tolerance), so with the same budget it ends at least as high, within the budget; it
+  // turns the pattern, and on some of these grasps that moves them further.
+  for (const char* name : {"048_hammer", "screwdriver"}) {
+    SCOPED_TRACE(name);
+    const gt::GraspObject o = search_test_object(name, 300);
+    const gt::SearchProblem sp(search_test_problem(o, 0.5), 3, gt::GraspType::Power);
+    gt::SearchOptions so;
+    so.max_evaluations = 4000;
+    const gt::SearchResult r = gt::optimize_grasp(sp, so);
+    ASSERT_TRUE(r.found);
+    const gt::SurfaceIndex surface(o.mesh);
+    gt::RefineOptions ro;
+    ro.grasps = 8;
+    ro.max_evaluations = 3000;
+    ro.restarts = 0;
+    const gt::RefineResult plain = gt::refine_result(surface, sp, r, ro);
+    ro.restarts = 4;
+    const gt::RefineResult restarted = gt::refine_result(surface, sp, r, ro);
+    ASSERT_EQ(plain.grasps.size(), restarted.grasps.size());
+    int further = 0;
+    for (std::size_t i = 0; i < plain.grasps.size(); ++i) {
+      const gt::RefinedGrasp &a = plain.grasps[i], &b = restarted.grasps[i];
+      EXPECT_GE(b.quality.epsilon, a.quality.epsilon) << "row " << i;
+      EXPECT_GE(b.evaluations, a.evaluations) << "row " << i;
+      EXPECT_LE(b.evaluations, ro.max_evaluations) << "row " << i;
+      if (b.quality.epsilon > a.quality.epsilon * (1 + 1e-9)) ++further;
+      expect_on_mesh(o, b);
+    }
+    EXPECT_GE(further, 1);
+  }
+}
+
 TEST(Refine, SkipsASampleMaskAndRejectsBadInput) {
   const gt::GraspObject o = search_test_object("hammer", 200);
   gt::GraspConstraints con;
@@ -146,6 +181,9 @@ TEST(Refine, SkipsASampleMaskAndRejectsBadInput) {
   ro.tolerance = 0.5;  // above initial_step
   EXPECT_THROW(gt::refine_grasp(surface, p, n, 0.5, wo, gt::GraspType::Power, {}, ro), std::invalid_argument);
   ro.tolerance = 1e-4;
+  ro.restarts = -1;
+  EXPECT_THROW(gt::refine_grasp(surface, p, n, 0.5, wo, gt::GraspType::Power, {}, ro), std::invalid_argument);
+  ro.restarts = 0;
   EXPECT_THROW(gt::refine_grasp(surface, p, n, 0.5, wo, gt::GraspType::Power, con, ro), std::invalid_argument);
   EXPECT_NO_THROW(gt::refine_grasp(surface, p, n, 0.5, wo, gt::GraspType::Power, {}, ro));
 }

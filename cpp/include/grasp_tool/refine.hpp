@@ -8,7 +8,8 @@
 /// still qualifying); when no single contact's move improves, moves of all contacts at once
 /// are tried (the joint facet gradient, then a basis of the joint tangent space drawn from a
 /// fixed-seed stream); the step halves when none improves; it stops when the step is below a
-/// tolerance or the evaluation budget is spent. Deterministic (the same stream for every grasp;
+/// tolerance (then restarts from a full step, options.restarts times while restarts improve) or
+/// the evaluation budget is spent. Deterministic (the same stream for every grasp;
 /// several grasps are refined in parallel and reduced in order).
 ///
 /// @code
@@ -43,6 +44,13 @@ struct RefineOptions {
   double tolerance = 1e-4;
   /// Evaluations per refined grasp (>= 1; the start's evaluation counts).
   int max_evaluations = 1000;
+  /// Restarts after the step falls below the tolerance (>= 0): the step goes back to
+  /// initial_step and the single-contact pattern turns (by 0.618 of its 45-degree spacing)
+  /// while the last (re)start improved the grasp. A pattern search stalls at the kinks of
+  /// epsilon = min over facets with its step shrunk; a restart leaves such a kink. Never ends
+  /// lower than without; off by default (measured gains and why: docs/search.md, "Surface
+  /// refinement").
+  int restarts = 0;
   /// refine_result: the best distinct GGL rows refined (>= 1).
   int grasps = 4;
   /// Also try, first, the first-order direction of the weakest facet (L1 GWS only):
