@@ -57,7 +57,7 @@ SPLIT_SEED = 1017  # splits the 40 objects into dev and test
 RANDOM_COUNT = 34
 ACROSS = 0.15      # m, the largest bounding-box side after scaling
 # The default budgets (docs/search.md) the long runs multiply.
-DEFAULT_BUDGET = {"power3": 16000, "power4": 4000, "precision3": None}
+DEFAULT_BUDGET = {"power3": 16000, "power4": 16000, "precision3": None}
 ROWS = {"power3": (3, "power"), "power4": (4, "power"), "precision3": (3, "precision")}
 
 

@@ -100,7 +100,11 @@ SearchResult run_default(const SearchProblem& problem, const SearchOptions& opti
   const bool timed_only = options.max_evaluations == 0 && options.max_seconds > 0;
   // Precision under L1 may spend what a power search spends (its seeding runs power searches).
   const bool seeded_precision = sh.exact_precision && sh.n >= 3 && options.precision_share > 0;
-  const bool power_budget = sweep_applies(sh) || (seeded_precision && sh.n == 3);
+  // 4-contact power grasps under L1 get the 3-contact budget too: at 4000 evaluations their
+  // runs were 2-10% below the best of 16000-evaluation runs on the development objects
+  // (docs/search.md, "Budget semantics").
+  const bool four_power = sh.n == 4 && sh.type == GraspType::Power && !sh.linf;
+  const bool power_budget = sweep_applies(sh) || four_power || (seeded_precision && sh.n == 3);
   const std::int64_t budget = options.max_evaluations > 0 ? options.max_evaluations
                                                          : (power_budget ? 16000 : 4000);
   control.budget = budget;

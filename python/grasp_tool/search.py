@@ -339,7 +339,8 @@ def optimize(obj, *, contacts=3, mu=0.5, grasp="power", strategy="default", seed
     seed: non-negative int; the same seed gives the same result for any thread count when the
         budget is in evaluations.
     budget: None (the strategy's default: paper runs its fixed schedule, default 16000
-        evaluations for 3-contact power and precision grasps under L1, 4000 otherwise), an int
+        evaluations for 3-contact power and precision and 4-contact power grasps under L1,
+        4000 otherwise), an int
         (evaluations, deterministic), "2s" (seconds, not deterministic), or
         a dict ``{"evaluations": N, "seconds": S}`` (whichever ends first).
     threads: threads for the default strategy (None: all cores).

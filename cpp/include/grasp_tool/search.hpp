@@ -202,7 +202,7 @@ struct SearchOptions {
   /// Evaluation budget (deterministic). 0: paper 100000 (a cap for its random phase; its
   /// schedule itself is fixed), default 16000 for 3-contact grasps under L1 (power: the ones
   /// with the anchor sweep; precision with precision_share > 0: the ones seeded by power
-  /// searches), 4000 otherwise (docs/search.md).
+  /// searches) and 4-contact power grasps under L1, 4000 otherwise (docs/search.md).
   std::int64_t max_evaluations = 0;
   /// Wall-time budget in seconds (not deterministic); 0 = none.
   double max_seconds = 0.0;
