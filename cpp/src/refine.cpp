@@ -142,7 +142,6 @@ class Refiner {
       if (!moved && g.evaluations < options_.max_evaluations) moved = joint_moves(g, step, trial_p, trial_n);
       if (!moved) step *= 0.5;
     }
-    angle_ = 0.0;
     g.final_step = step;
     g.improved = g.moves > 0;
     return g;

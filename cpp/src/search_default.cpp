@@ -101,8 +101,8 @@ SearchResult run_default(const SearchProblem& problem, const SearchOptions& opti
   // Precision under L1 may spend what a power search spends (its seeding runs power searches).
   const bool seeded_precision = sh.exact_precision && sh.n >= 3 && options.precision_share > 0;
   // 4-contact power grasps under L1 get the 3-contact budget too: at 4000 evaluations their
-  // runs were 2-10% below the best of 16000-evaluation runs on the development objects
-  // (docs/search.md, "Budget semantics").
+  // runs were 1.8-10.4% below (mean of 3 seeds) the best of 4000-16000-evaluation runs on 6
+  // development objects (docs/search.md, "Budget semantics").
   const bool four_power = sh.n == 4 && sh.type == GraspType::Power && !sh.linf;
   const bool power_budget = sweep_applies(sh) || four_power || (seeded_precision && sh.n == 3);
   const std::int64_t budget = options.max_evaluations > 0 ? options.max_evaluations
